@@ -1,0 +1,38 @@
+cmake_minimum_required(VERSION 3.25)
+project(slidelink VERSION 0.1 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+option(SLIDELINK_WERROR "Treat warnings as errors" OFF)
+option(SLIDELINK_SANITIZE "Build with ASan + UBSan" OFF)
+option(SLIDELINK_RENDER "Build render/ (needs OSMesa, ImGui, FFmpeg, libpng)" ON)
+
+add_compile_options(-Wall -Wextra)
+if(SLIDELINK_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(SLIDELINK_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+
+add_subdirectory(core)
+if(SLIDELINK_RENDER AND NOT EXISTS ${PROJECT_SOURCE_DIR}/render/CMakeLists.txt)
+  set(SLIDELINK_RENDER OFF)
+endif()
+if(SLIDELINK_RENDER)
+  add_subdirectory(render)
+endif()
+add_subdirectory(app)
+add_subdirectory(bench)
+
+enable_testing()
+add_subdirectory(tests)

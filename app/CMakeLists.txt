@@ -1,0 +1,11 @@
+find_package(CLI11 REQUIRED)
+add_executable(slidelink main.cpp cmd_core.cpp)
+target_include_directories(slidelink PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(slidelink PRIVATE slidelink_core CLI11::CLI11)
+if(SLIDELINK_RENDER)
+  target_sources(slidelink PRIVATE cmd_render.cpp)
+  target_compile_definitions(slidelink PRIVATE SLIDELINK_HAVE_RENDER)
+  target_link_libraries(slidelink PRIVATE slidelink_render)
+endif()
+# The executable sits at build/slidelink, where README and CI call it.
+set_target_properties(slidelink PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

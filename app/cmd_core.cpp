@@ -1,0 +1,113 @@
+// run and info: the simulator's own commands.
+#include <chrono>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "app/commands.hpp"
+#include "core/csv.hpp"
+#include "core/load.hpp"
+#include "core/simulate.hpp"
+#include "core/statics.hpp"
+
+namespace slidelink::app {
+
+namespace {
+
+struct RunArgs {
+  std::string case_path, csv;
+  std::vector<std::string> sets;
+  bool quiet = false;
+};
+
+int run(const RunArgs& a) {
+  Model m;
+  try {
+    m = load_case(a.case_path, a.sets);
+  } catch (const LoadError& e) {
+    std::fprintf(stderr, "slidelink: error: %s\n", e.what());
+    return bad_input;
+  }
+  const std::string out = a.csv.empty() ? "out/" + m.name + ".csv" : a.csv;
+  CsvTrace trace(m);
+  const auto t0 = std::chrono::steady_clock::now();
+  const RunResult r = simulate(m, m.output_interval, [&](const Sample& s) { trace.add(s); });
+  const double ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  if (!r.ok) {
+    std::fprintf(stderr, "slidelink: numerical failure: %s (no CSV written)\n", r.failure.c_str());
+    return numerical_failure;
+  }
+  try {
+    write_file_atomic(out, trace.text());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "slidelink: error: %s\n", e.what());
+    return io_error;
+  }
+  if (!a.quiet && out != "-")
+    std::fprintf(stderr,
+                 "%s: %ld rows -> %s  (%s, %s, n=%d; %ld steps, %ld rejected, %.2f ms)\n",
+                 m.name.c_str(), trace.rows(), out.c_str(), to_string(m.formulation),
+                 to_string(m.solver.method), m.beam.elements, r.stats.steps, r.stats.rejected, ms);
+  return ok;
+}
+
+int info(const std::string& path, const std::vector<std::string>& sets) {
+  Model m;
+  try {
+    m = load_case(path, sets);
+  } catch (const LoadError& e) {
+    std::fprintf(stderr, "slidelink: error: %s\n", e.what());
+    return bad_input;
+  }
+  const double L0 = evaluate(m.slide, 0.0).q;
+  const MeshStatus s = mesh_status(m, L0);
+  std::printf("case         %s\n", m.name.c_str());
+  if (!m.description.empty()) std::printf("description  %s\n", m.description.c_str());
+  std::printf("formulation  %s\nsolver       %s (dt %g s, rtol %g, atol %g, rho_inf %g)\n",
+              to_string(m.formulation), to_string(m.solver.method), m.solver.dt, m.solver.rtol,
+              m.solver.atol, m.solver.rho_inf);
+  std::printf("beam         L_t %g m, rho %g kg/m, EI %g N m^2, end mass %g kg\n", m.beam.length,
+              m.beam.mass_per_length, m.beam.EI, m.beam.end_mass);
+  std::printf("mesh         %d elements of %g m, %d nodes, %d DOFs; release length %g m\n",
+              m.beam.elements, m.element_length, m.nodes, m.dofs, m.release_length);
+  std::printf("hub          L_h %g m; shoulder %g m\n", m.hub.length, m.arm.shoulder_length);
+  std::printf("t = 0        free length %g m, %d active DOFs\n", L0, s.active_dofs);
+  std::printf("node status at t = 0 (x1 - L_h per node):\n");
+  for (int j = 0; j < m.nodes; ++j) {
+    const double p = node_past_exit(m, j, L0);
+    const char* st = j >= s.first_active ? "free" : "frozen";
+    std::printf("  node %3d  %+9.4f m  %s\n", j + 1, p, st);
+  }
+  if (s.transition >= 0)
+    std::printf("transition   element %d, free length %g m\n", s.transition + 1, s.transition_free);
+  else
+    std::printf("transition   none\n");
+  const Eigen::VectorXd w = natural_frequencies(m, L0, 3);
+  std::printf("frequencies  (bending, t = 0):");
+  for (int i = 0; i < w.size(); ++i) std::printf("  %.5g rad/s (%.4g Hz)", w[i], w[i] / (2 * M_PI));
+  std::printf("\nnode crossings (%zu):", m.mesh_events.size());
+  for (double t : m.mesh_events) std::printf(" %.6g", t);
+  std::printf(" s\n");
+  return ok;
+}
+
+}  // namespace
+
+void register_core_commands(CLI::App& app, int& exit_code) {
+  auto a = std::make_shared<RunArgs>();
+  CLI::App* r = app.add_subcommand("run", "simulate a case and write its CSV trace");
+  r->add_option("case", a->case_path, "case file (JSON)")->required();
+  r->add_option("--csv", a->csv, "output CSV (default out/<name>.csv; - for stdout)");
+  r->add_option("--set", a->sets, "override a scalar key: --set beam.elements=16")->take_all();
+  r->add_flag("-q,--quiet", a->quiet, "no summary line on stderr");
+  r->callback([a, &exit_code] { exit_code = run(*a); });
+
+  auto ip = std::make_shared<RunArgs>();
+  CLI::App* i = app.add_subcommand("info", "print the compiled model: mesh, status, frequencies, crossings");
+  i->add_option("case", ip->case_path, "case file (JSON)")->required();
+  i->add_option("--set", ip->sets, "override a scalar key")->take_all();
+  i->callback([ip, &exit_code] { exit_code = info(ip->case_path, ip->sets); });
+}
+
+}  // namespace slidelink::app

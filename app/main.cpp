@@ -1,0 +1,22 @@
+// slidelink: a flexible beam sliding through a moving prismatic hub.
+#include <cstdio>
+
+#include "app/commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"slidelink: finite element simulation of a flexible link sliding through a "
+               "prismatic joint on a planar arm (Al-Bedoor & Khulief 1997)"};
+  app.require_subcommand(1);
+  int exit_code = slidelink::app::ok;
+  slidelink::app::register_core_commands(app, exit_code);
+#ifdef SLIDELINK_HAVE_RENDER
+  slidelink::app::register_render_commands(app, exit_code);
+#endif
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : slidelink::app::bad_input;
+  }
+  return exit_code;
+}

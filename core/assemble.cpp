@@ -1,0 +1,104 @@
+#include "core/assemble.hpp"
+
+namespace slidelink {
+
+namespace {
+
+// Element range that touches active DOFs and the active row of element i's first DOF.
+int first_element(const MeshStatus& s) { return s.transition >= 0 ? s.transition : s.first_active; }
+int row_of(const MeshStatus& s, int element) { return 2 * element - s.dof_offset; }
+
+// Bending stiffness of element i: the transition element's outer block uses its free length.
+Mat4 bending(const Model& m, const MeshStatus& s, int i) {
+  if (i != s.transition) return m.em.K;
+  Mat4 K = Mat4::Zero();
+  K.bottomRightCorner<2, 2>() = transition_stiffness(m.beam.EI, s.transition_free);
+  return K;
+}
+
+}  // namespace
+
+System::System(const Model& m) : M(m.dofs), D(m.dofs), K(m.dofs), f(m.dofs) {}
+
+void assemble_mass(const Model& m, const MeshStatus& s, BandMatrix& M) {
+  const int N = s.active_dofs, n = m.beam.elements;
+  M.reset(N);
+  if (N == 0) return;
+  for (int i = first_element(s); i < n; ++i) M.add_block(row_of(s, i), m.em.M);
+  M(N - 2, N - 2) += m.beam.end_mass;  // point mass, no rotary inertia
+}
+
+void assemble_bending(const Model& m, const MeshStatus& s, BandMatrix& K) {
+  const int N = s.active_dofs, n = m.beam.elements;
+  K.reset(N);
+  for (int i = first_element(s); i < n && N > 0; ++i) K.add_block(row_of(s, i), bending(m, s, i));
+}
+
+void assemble_dkf(const Model& m, const Kinematics& k, const MeshStatus& s, System& sys) {
+  const int N = s.active_dofs, n = m.beam.elements;
+  const bool paper = m.formulation == Formulation::paper;
+  const double c = paper ? 1.0 : 0.0;
+  const ElementMatrices& em = m.em;
+  const double l = m.element_length, rho = m.beam.mass_per_length, me = m.beam.end_mass;
+
+  const double w = k.theta_dot, w2 = w * w, wd = k.theta_ddot;
+  const double Sd = k.L.qd, Sdd = k.L.qdd;
+  // Gravity acts on the elastic coordinates only in the consistent model (paper's assumption 3).
+  const double g_par = paper ? 0.0 : k.g_par, g_perp = paper ? 0.0 : k.g_perp;
+  const double A = Sdd + k.a_par - g_par;  // axial acceleration less gravity [m/s^2]
+  const double Se = k.S + m.beam.length;   // tip position x1 [m]
+
+  sys.K.reset(N);
+  sys.D.reset(N);
+  sys.has_D = paper;
+  sys.f.head(N).setZero();
+  if (N == 0) return;
+
+  // Parts shared by every element at this instant.
+  const Mat4 K_common = 0.5 * w2 * em.ka2 - w2 * em.M + c * (Sdd * em.C.transpose() - Sd * Sd * em.B);
+  const Mat4 G = em.C.transpose() - em.C;
+  const Vec4 f1 = -wd * em.a + c * Sd * w * em.b;  // times S_i
+  const Vec4 f0 = -wd * em.e - (k.a_perp + 2.0 * w * Sd - g_perp) * em.a +
+                  c * (Sd * w * em.d + Sd * k.v_perp * em.b);
+
+  // Axial force carried through element i from everything outboard of it.
+  double T = paper ? 0.0 : me * (w2 * Se - A);
+  for (int i = n - 1; i >= first_element(s); --i) {
+    const double Si = k.S + i * l;
+    const int r = row_of(s, i);
+    const Mat4 Ke = bending(m, s, i) + K_common + (w2 * Si - A) * em.ka1 + T * em.Bn;
+    sys.K.add_block(r, Ke);
+    if (paper) sys.D.add_block(r, G, Sd);
+    const Vec4 fe = Si * f1 + f0;
+    for (int a = 0; a < 4; ++a)
+      if (r + a >= 0) sys.f[r + a] += fe[a];
+    T += rho * l * (w2 * (Si + 0.5 * l) - A);
+  }
+
+  if (me == 0.0) return;
+  const int iw = N - 2, is = N - 1;  // tip displacement and slope rows
+  sys.K(iw, iw) += -me * w2;
+  sys.f[iw] += -me * wd * Se - me * (k.a_perp + 2.0 * w * Sd) + me * g_perp;
+  if (!paper) return;
+  sys.D(iw, is) += me * Sd;
+  sys.K(iw, is) += me * Sdd;
+  sys.D(is, iw) += -me * Sd;
+  sys.K(is, is) += -me * Sd * Sd + me * (Se * w2 - Sdd - k.a_par) * (Se - m.hub.length);
+  sys.f[is] += me * Se * Sd * w + me * Sd * k.v_perp;
+}
+
+double elastic_energy(const Model& m, const MeshStatus& s, const Eigen::VectorXd& q,
+                      const Eigen::VectorXd& qd) {
+  const int n = m.beam.elements;
+  if (s.active_dofs == 0) return 0.0;
+  double E = 0.0;
+  // Frozen entries of q, qd are zero, so element blocks can use global indices.
+  for (int i = first_element(s); i < n; ++i) {
+    const Vec4 qe = q.segment<4>(2 * i), ve = qd.segment<4>(2 * i);
+    E += 0.5 * ve.dot(m.em.M * ve) + 0.5 * qe.dot(bending(m, s, i) * qe);
+  }
+  const double vt = qd[m.dofs - 2];
+  return E + 0.5 * m.beam.end_mass * vt * vt;
+}
+
+}  // namespace slidelink

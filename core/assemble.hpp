@@ -1,0 +1,39 @@
+#pragma once
+// Assembly of the elastic equations on the active DOFs at one instant
+// (physics.md section 4):  M qdd + D qd + K q = f.
+// Time-varying coefficients are recombined from the precomputed element
+// matrices; only the transition element's bending stiffness is rebuilt.
+
+#include <Eigen/Core>
+
+#include "core/band.hpp"
+#include "core/kinematics.hpp"
+#include "core/mesh.hpp"
+
+namespace slidelink {
+
+struct System {
+  BandMatrix M;       // N x N mass [kg, kg m, kg m^2]
+  BandMatrix D;       // N x N gyroscopic, skew (paper formulation only) [kg/s ...]
+  BandMatrix K;       // N x N stiffness: bending + geometric + motion-induced [N/m ...]
+  Eigen::VectorXd f;  // N (capacity 2(n+1)) generalized force [N, N m]
+  bool has_D = false; // D is nonzero (lets integrators skip it)
+
+  explicit System(const Model& m);
+  int size() const { return M.size(); }
+};
+
+// Mass matrix: constant for a given mesh status (both formulations).
+void assemble_mass(const Model& m, const MeshStatus& s, BandMatrix& M);
+
+// D, K, f at the instant `k` (M untouched).
+void assemble_dkf(const Model& m, const Kinematics& k, const MeshStatus& s, System& sys);
+
+// Bending stiffness only (transition element included): statics, frequencies, energy.
+void assemble_bending(const Model& m, const MeshStatus& s, BandMatrix& K);
+
+// Elastic energy of the free part: 1/2 qd^T M qd + 1/2 q^T K_bending q. [J]
+double elastic_energy(const Model& m, const MeshStatus& s, const Eigen::VectorXd& q,
+                      const Eigen::VectorXd& qd);
+
+}  // namespace slidelink

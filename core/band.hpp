@@ -1,0 +1,49 @@
+#pragma once
+// Banded matrices of half-bandwidth 3 (Hermite beam elements couple a node
+// with its neighbours only) and an in-place LU factorisation without
+// pivoting: the matrices factored here (mass, effective Newmark-type
+// matrices, bending stiffness) have a positive definite symmetric part, so
+// every leading minor is nonsingular. O(N) storage and work.
+
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace slidelink {
+
+class BandMatrix {
+ public:
+  static constexpr int p = 3;           // half-bandwidth
+  static constexpr int width = 2 * p + 1;
+
+  BandMatrix() = default;
+  explicit BandMatrix(int capacity) { reserve(capacity); }
+
+  void reserve(int capacity) { data_.assign(static_cast<size_t>(capacity) * width, 0.0); cap_ = capacity; }
+  // Sets the size (<= capacity) and zeroes the entries; no allocation.
+  void reset(int n);
+  int size() const { return n_; }
+
+  double& operator()(int i, int j) { return data_[static_cast<size_t>(i) * width + (j - i + p)]; }
+  double operator()(int i, int j) const { return data_[static_cast<size_t>(i) * width + (j - i + p)]; }
+
+  // Adds s * A (4x4 block) at rows/cols [r0, r0+4), clipped to [0, n): a
+  // transition element starts at r0 = -2 and keeps only its outer node.
+  void add_block(int r0, const Eigen::Matrix4d& A, double s = 1.0);
+
+  // y = A x (x, y of size n).
+  void multiply(const double* x, double* y) const;
+
+  // In place; returns false if a pivot is not finite or vanishes.
+  bool factor();
+  // x <- A^{-1} x after factor().
+  void solve(double* x) const;
+
+  Eigen::MatrixXd dense() const;  // tests and diagnostics only
+
+ private:
+  std::vector<double> data_;  // row-major bands, n x width
+  int n_ = 0, cap_ = 0;
+};
+
+}  // namespace slidelink

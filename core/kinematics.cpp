@@ -1,0 +1,36 @@
+#include "core/kinematics.hpp"
+
+#include <cmath>
+
+namespace slidelink {
+
+Kinematics arm_kinematics(const Model& m, double t) {
+  Kinematics k;
+  k.t = t;
+  k.theta1 = evaluate(m.theta1, t);
+  k.theta2 = evaluate(m.theta2, t);
+  k.L = evaluate(m.slide, t);
+  k.theta = k.theta1.q + k.theta2.q;
+  k.theta_dot = k.theta1.qd + k.theta2.qd;
+  k.theta_ddot = k.theta1.qdd + k.theta2.qdd;
+  k.S = m.hub.length + k.L.q - m.beam.length;
+
+  const double ls = m.arm.shoulder_length;
+  const double c1 = std::cos(k.theta1.q), s1 = std::sin(k.theta1.q);
+  const Eigen::Vector2d r(c1, s1), r_perp(-s1, c1);
+  k.o = ls * r;
+  k.o_dot = ls * k.theta1.qd * r_perp;
+  k.o_ddot = ls * (k.theta1.qdd * r_perp - k.theta1.qd * k.theta1.qd * r);
+
+  const double c = std::cos(k.theta), s = std::sin(k.theta);
+  k.e1 = {c, s};
+  k.e2 = {-s, c};
+  k.a_par = k.o_ddot.dot(k.e1);
+  k.a_perp = k.o_ddot.dot(k.e2);
+  k.v_perp = k.o_dot.dot(k.e2);
+  k.g_par = m.gravity.dot(k.e1);
+  k.g_perp = m.gravity.dot(k.e2);
+  return k;
+}
+
+}  // namespace slidelink

@@ -1,0 +1,298 @@
+#include "core/load.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
+#include <sstream>
+
+namespace slidelink {
+
+using nlohmann::json;
+
+namespace {
+
+std::string join(const std::string& path, const std::string& key) {
+  return path.empty() ? key : path + "." + key;
+}
+
+std::string type_name(const json& v) {
+  if (v.is_number_integer() || v.is_number_unsigned()) return "an integer";
+  if (v.is_number()) return "a number";
+  if (v.is_string()) return "a string";
+  if (v.is_boolean()) return "a boolean";
+  if (v.is_object()) return "an object";
+  if (v.is_array()) return "an array";
+  return "null";
+}
+
+// One JSON object being read: every key read is remembered, so the keys
+// nobody asked for are reported as unknown by finish().
+class Reader {
+ public:
+  Reader(const json& j, std::string path) : j_(j), path_(std::move(path)) {
+    if (!j_.is_object()) throw LoadError(path_, "expected an object, got " + type_name(j_));
+  }
+  bool has(const std::string& key) const { return j_.contains(key); }
+  std::string path(const std::string& key) const { return join(path_, key); }
+
+  const json* get(const std::string& key, bool required) {
+    seen_.insert(key);
+    auto it = j_.find(key);
+    if (it == j_.end()) {
+      if (required) throw LoadError(path(key), "required key is missing");
+      return nullptr;
+    }
+    return &*it;
+  }
+
+  double number(const std::string& key, std::optional<double> def = std::nullopt) {
+    const json* v = get(key, !def);
+    if (!v) return *def;
+    if (!v->is_number()) throw LoadError(path(key), "expected a number, got " + type_name(*v));
+    const double x = v->get<double>();
+    if (!std::isfinite(x)) throw LoadError(path(key), "must be finite");
+    return x;
+  }
+  double positive(const std::string& key, std::optional<double> def = std::nullopt) {
+    const double x = number(key, def);
+    if (!(x > 0.0)) throw LoadError(path(key), "must be > 0, got " + fmt(x));
+    return x;
+  }
+  double nonnegative(const std::string& key, std::optional<double> def = std::nullopt) {
+    const double x = number(key, def);
+    if (x < 0.0) throw LoadError(path(key), "must be >= 0, got " + fmt(x));
+    return x;
+  }
+  long integer(const std::string& key, std::optional<long> def = std::nullopt) {
+    const json* v = get(key, !def);
+    if (!v) return *def;
+    if (v->is_number_float()) {
+      const double x = v->get<double>();
+      if (x != std::floor(x)) throw LoadError(path(key), "expected an integer, got " + fmt(x));
+      return static_cast<long>(x);
+    }
+    if (!v->is_number_integer()) throw LoadError(path(key), "expected an integer, got " + type_name(*v));
+    return v->get<long>();
+  }
+  std::string string(const std::string& key, std::optional<std::string> def = std::nullopt) {
+    const json* v = get(key, !def);
+    if (!v) return *def;
+    if (!v->is_string()) throw LoadError(path(key), "expected a string, got " + type_name(*v));
+    return v->get<std::string>();
+  }
+  template <class E>
+  E choice(const std::string& key, std::initializer_list<std::pair<const char*, E>> options,
+           std::optional<E> def = std::nullopt) {
+    const json* v = get(key, !def);
+    if (!v) return *def;
+    if (!v->is_string()) throw LoadError(path(key), "expected a string, got " + type_name(*v));
+    const std::string s = v->get<std::string>();
+    std::string names;
+    for (const auto& [name, value] : options) {
+      if (s == name) return value;
+      names += names.empty() ? "" : ", ";
+      names += std::string("\"") + name + "\"";
+    }
+    throw LoadError(path(key), "unknown value \"" + s + "\" (expected one of " + names + ")");
+  }
+  Reader object(const std::string& key, bool required = true) {
+    static const json empty = json::object();
+    const json* v = get(key, required);
+    return Reader(v ? *v : empty, path(key));
+  }
+  void finish() const {
+    for (auto it = j_.begin(); it != j_.end(); ++it)
+      if (!seen_.count(it.key())) throw LoadError(path(it.key()), "unknown key");
+  }
+
+  static std::string fmt(double x) {
+    std::ostringstream o;
+    o << x;
+    return o.str();
+  }
+
+ private:
+  const json& j_;
+  std::string path_;
+  std::set<std::string> seen_;
+};
+
+Profile read_profile(Reader r) {
+  Profile p;
+  if (const json* k = r.has("profile") ? r.get("profile", true) : nullptr;
+      k && k->is_string() && (*k == "force" || *k == "torque"))
+    throw LoadError(r.path("profile"), "force-driven joints are not supported yet");
+  p.kind = r.choice<ProfileKind>("profile", {{"hold", ProfileKind::hold},
+                                             {"constant_rate", ProfileKind::constant_rate},
+                                             {"cycloidal", ProfileKind::cycloidal}});
+  p.start = r.number("start");
+  switch (p.kind) {
+    case ProfileKind::hold: break;
+    case ProfileKind::constant_rate: p.rate = r.number("rate"); break;
+    case ProfileKind::cycloidal:
+      p.delta = r.number("delta");
+      p.time = r.positive("time");
+      p.begin = r.number("begin", 0.0);
+      break;
+  }
+  r.finish();
+  return p;
+}
+
+// The free length must stay in (0, L_t): profiles are monotone, so the ends
+// of each monotone piece bound it.
+void check_slide(const Model& m, const std::string& path) {
+  std::vector<double> ts = {0.0, m.duration};
+  if (m.slide.kind == ProfileKind::cycloidal)
+    for (double t : {m.slide.begin, m.slide.begin + m.slide.time})
+      if (t > 0.0 && t < m.duration) ts.push_back(t);
+  for (double t : ts) {
+    const double L = evaluate(m.slide, t).q;
+    if (!(L > 0.0 && L < m.beam.length))
+      throw LoadError(path, "free length leaves (0, " + Reader::fmt(m.beam.length) +
+                                ") m: it is " + Reader::fmt(L) + " m at t = " + Reader::fmt(t) + " s");
+  }
+}
+
+}  // namespace
+
+void apply_overrides(json& j, const std::vector<std::string>& sets) {
+  for (const std::string& s : sets) {
+    const auto eq = s.find('=');
+    if (eq == std::string::npos || eq == 0)
+      throw LoadError("--set " + s, "expected KEY=VALUE");
+    const std::string key = s.substr(0, eq), text = s.substr(eq + 1);
+    json value;
+    try {
+      value = json::parse(text);
+    } catch (const json::exception&) {
+      value = text;  // bare words are strings: formulation=consistent
+    }
+    if (value.is_object() || value.is_array())
+      throw LoadError(key, "--set takes scalar values only");
+    json* node = &j;
+    std::string walked;
+    std::size_t pos = 0;
+    for (;;) {
+      const auto dot = key.find('.', pos);
+      const std::string part = key.substr(pos, dot == std::string::npos ? std::string::npos : dot - pos);
+      if (part.empty()) throw LoadError(key, "empty key in --set path");
+      walked = join(walked, part);
+      if (!node->is_object()) throw LoadError(walked, "--set path goes through a non-object");
+      if (dot == std::string::npos) {
+        if (node->contains(part) && ((*node)[part].is_object() || (*node)[part].is_array()))
+          throw LoadError(walked, "--set cannot replace an object or array");
+        (*node)[part] = value;
+        break;
+      }
+      node = &(*node)[part];
+      if (node->is_null()) *node = json::object();
+      pos = dot + 1;
+    }
+  }
+}
+
+Model model_from_json(const json& j, const std::string& default_name) {
+  Model m;
+  Reader top(j, "");
+  m.name = top.string("name", default_name);
+  m.description = top.string("description", "");
+
+  {
+    Reader b = top.object("beam");
+    m.beam.length = b.positive("length");
+    m.beam.mass_per_length = b.positive("mass_per_length");
+    m.beam.EI = b.positive("EI");
+    const long n = b.integer("elements");
+    if (n < 1 || n > 4096) throw LoadError(b.path("elements"), "must be in [1, 4096], got " + std::to_string(n));
+    m.beam.elements = static_cast<int>(n);
+    m.beam.end_mass = b.nonnegative("end_mass", 0.0);
+    b.finish();
+  }
+  {
+    Reader h = top.object("hub");
+    m.hub.length = h.nonnegative("length");
+    m.hub.mass = h.nonnegative("mass", 0.0);
+    m.hub.inertia = h.nonnegative("inertia", 0.0);
+    h.finish();
+  }
+  {
+    Reader a = top.object("arm", false);
+    m.arm.shoulder_length = a.nonnegative("shoulder_length", 0.0);
+    m.arm.shoulder_mass = a.nonnegative("shoulder_mass", 0.0);
+    m.arm.shoulder_inertia = a.nonnegative("shoulder_inertia", 0.0);
+    a.finish();
+  }
+  {
+    Reader js = top.object("joints");
+    if (js.has("theta1")) m.theta1 = read_profile(js.object("theta1"));
+    if (js.has("theta2")) m.theta2 = read_profile(js.object("theta2"));
+    m.slide = read_profile(js.object("slide"));
+    js.finish();
+  }
+  {
+    Reader i = top.object("initial", false);
+    m.initial_tip_deflection = i.number("tip_deflection", 0.0);
+    i.finish();
+  }
+  if (const json* g = top.get("gravity", false)) {
+    if (!g->is_array() || g->size() != 2 || !(*g)[0].is_number() || !(*g)[1].is_number())
+      throw LoadError("gravity", "expected an array of two numbers [gX, gY]");
+    m.gravity = {(*g)[0].get<double>(), (*g)[1].get<double>()};
+  }
+  m.formulation = top.choice<Formulation>(
+      "formulation", {{"paper", Formulation::paper}, {"consistent", Formulation::consistent}},
+      Formulation::consistent);
+  m.duration = top.positive("duration");
+  {
+    Reader o = top.object("output", false);
+    m.output_interval = o.positive("interval", 0.01);
+    o.finish();
+  }
+  {
+    Reader s = top.object("solver", false);
+    SolverDef& sv = m.solver;
+    sv.method = s.choice<Method>("method",
+                                 {{"generalized_alpha", Method::generalized_alpha},
+                                  {"dopri5", Method::dopri5}},
+                                 sv.method);
+    sv.dt = s.positive("dt", sv.dt);
+    sv.rtol = s.positive("rtol", sv.rtol);
+    sv.atol = s.positive("atol", sv.atol);
+    sv.rho_inf = s.number("rho_inf", sv.rho_inf);
+    if (sv.rho_inf < 0.0 || sv.rho_inf > 1.0)
+      throw LoadError(s.path("rho_inf"), "must be in [0, 1], got " + Reader::fmt(sv.rho_inf));
+    sv.release_length = s.nonnegative("release_length", sv.release_length);
+    sv.h_min = s.positive("h_min", sv.h_min);
+    sv.max_steps = s.integer("max_steps", sv.max_steps);
+    if (sv.max_steps < 1) throw LoadError(s.path("max_steps"), "must be >= 1");
+    s.finish();
+  }
+  top.finish();
+
+  if (m.output_interval > m.duration)
+    throw LoadError("output.interval", "must not exceed duration");
+  check_slide(m, "joints.slide");
+  compile(m);
+  if (m.release_length >= m.element_length)
+    throw LoadError("solver.release_length", "must be below the element length");
+  return m;
+}
+
+Model load_case(const std::string& path, const std::vector<std::string>& sets) {
+  std::ifstream in(path);
+  if (!in) throw LoadError("", "cannot read case file " + path);
+  json j;
+  try {
+    j = json::parse(in);
+  } catch (const json::parse_error& e) {
+    throw LoadError("", "malformed JSON in " + path + ": " + e.what());
+  }
+  apply_overrides(j, sets);
+  return model_from_json(j, std::filesystem::path(path).stem().string());
+}
+
+}  // namespace slidelink

@@ -1,0 +1,64 @@
+#include "core/mesh.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/profile.hpp"
+
+namespace slidelink {
+
+MeshStatus mesh_status(const Model& m, double L) {
+  MeshStatus s;
+  const int n = m.beam.elements;
+  // Nodes are ordered tail to tip, so the free ones are a suffix.
+  const double l = m.element_length;
+  int j = static_cast<int>(std::floor((m.beam.length - L + m.release_length) / l));
+  j = std::clamp(j, 0, n + 1);
+  while (j > 0 && node_past_exit(m, j - 1, L) > m.release_length) --j;
+  while (j <= n && node_past_exit(m, j, L) <= m.release_length) ++j;
+  s.first_active = j;
+  s.active_dofs = 2 * (n + 1 - j);
+  s.dof_offset = 2 * j;
+  if (j >= 1 && j <= n) {
+    s.transition = j - 1;
+    s.transition_free = node_past_exit(m, j, L);
+  }
+  return s;
+}
+
+std::vector<double> mesh_event_times(const Model& m) {
+  // Slide profiles are monotone, but sample anyway so any future profile works.
+  std::vector<double> events;
+  const double T = m.duration;
+  const int samples = 2048;
+  auto level = [&](int j, double t) {
+    return node_past_exit(m, j, evaluate(m.slide, t).q) - m.release_length;
+  };
+  for (int j = 0; j <= m.beam.elements; ++j) {
+    double t0 = 0.0, f0 = level(j, t0);
+    for (int k = 1; k <= samples; ++k) {
+      const double t1 = T * k / samples, f1 = level(j, t1);
+      if ((f0 <= 0.0) != (f1 <= 0.0)) {
+        double a = t0, b = t1, fa = f0;
+        for (int it = 0; it < 200 && b - a > 0.0; ++it) {
+          const double c = 0.5 * (a + b);
+          if (c <= a || c >= b) break;
+          const double fc = level(j, c);
+          if ((fc <= 0.0) == (fa <= 0.0)) a = c, fa = fc; else b = c;
+        }
+        const double te = 0.5 * (a + b);
+        if (te > 1e-12 * T && te < T * (1.0 - 1e-12)) events.push_back(te);
+      }
+      t0 = t1;
+      f0 = f1;
+    }
+  }
+  std::sort(events.begin(), events.end());
+  // Merge events closer than a step could resolve.
+  std::vector<double> out;
+  for (double e : events)
+    if (out.empty() || e - out.back() > 1e-12 * std::max(1.0, T)) out.push_back(e);
+  return out;
+}
+
+}  // namespace slidelink

@@ -1,0 +1,32 @@
+#pragma once
+// Node status on the fixed material mesh: frozen (inside/behind the exit),
+// transition element, free. Nodes are numbered 0 (tail) .. n (tip).
+
+#include <vector>
+
+#include "core/model.hpp"
+
+namespace slidelink {
+
+struct MeshStatus {
+  int first_active = 0;           // first node outside the hub; nodes >= it are free [0, n+1]
+  int transition = -1;            // 0-based element with inner node frozen, outer free; -1 none
+  double transition_free = 0.0;   // its free length eps = S_{i+1} - L_h [m]
+  int active_dofs = 0;            // 2 (n + 1 - first_active)
+  int dof_offset = 0;             // 2 first_active: global index of active DOF 0
+};
+
+// Status for free length L. Node j is free when node_past_exit > release_length.
+MeshStatus mesh_status(const Model& m, double L);
+
+// Within a segment the node sets are fixed but the transition element's free
+// length moves with the beam: refresh it for free length L.
+inline void update_free_length(const Model& m, MeshStatus& s, double L) {
+  if (s.transition >= 0) s.transition_free = node_past_exit(m, s.first_active, L);
+}
+
+// Times in (0, T) at which some node crosses x1 = L_h + release_length,
+// sorted, from the slide profile (bisection to round-off).
+std::vector<double> mesh_event_times(const Model& m);
+
+}  // namespace slidelink

@@ -1,0 +1,32 @@
+#include "core/model.hpp"
+
+#include <stdexcept>
+
+#include "core/mesh.hpp"
+
+namespace slidelink {
+
+const char* to_string(Formulation f) { return f == Formulation::paper ? "paper" : "consistent"; }
+
+const char* to_string(Method m) {
+  switch (m) {
+    case Method::generalized_alpha: return "generalized_alpha";
+    case Method::dopri5: return "dopri5";
+  }
+  return "?";
+}
+
+void compile(Model& m) {
+  if (m.beam.elements < 1) throw std::invalid_argument("beam.elements must be >= 1");
+  m.element_length = m.beam.length / m.beam.elements;
+  m.release_length =
+      m.solver.release_length > 0.0 ? m.solver.release_length : 1e-3 * m.element_length;
+  m.nodes = m.beam.elements + 1;
+  m.dofs = 2 * m.nodes;
+  m.em = element_matrices(m.beam.mass_per_length, m.beam.EI, m.element_length);
+  m.rotates = !is_static(m.theta1) || !is_static(m.theta2);
+  m.has_gravity = m.gravity.squaredNorm() > 0.0;
+  m.mesh_events = mesh_event_times(m);
+}
+
+}  // namespace slidelink

@@ -1,0 +1,88 @@
+#pragma once
+// The compiled, validated, immutable description of one simulation.
+// Built once from a case file (core/load.hpp); everything derived from the
+// case that stays fixed during the run (element matrices, mesh events) lives
+// here so the step loop only recombines it.
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "core/element.hpp"
+#include "core/profile.hpp"
+
+namespace slidelink {
+
+enum class Formulation { paper, consistent };
+enum class Method { generalized_alpha, dopri5 };
+
+const char* to_string(Formulation f);
+const char* to_string(Method m);
+
+struct BeamDef {
+  double length = 0.0;           // L_t [m]
+  double mass_per_length = 0.0;  // rho [kg/m]
+  double EI = 0.0;               // flexural rigidity [N m^2]
+  int elements = 0;              // n equal elements over the whole beam
+  double end_mass = 0.0;         // m_e at the tip [kg]
+};
+
+struct HubDef {
+  double length = 0.0;   // L_h: exit at x1 = L_h [m]
+  double mass = 0.0;     // m_h [kg] (force-driven runs)
+  double inertia = 0.0;  // J_h [kg m^2] (force-driven runs)
+};
+
+struct ArmDef {
+  double shoulder_length = 0.0;   // ground joint -> hub-frame origin [m]
+  double shoulder_mass = 0.0;     // [kg] (force-driven runs)
+  double shoulder_inertia = 0.0;  // [kg m^2] (force-driven runs)
+};
+
+struct SolverDef {
+  Method method = Method::generalized_alpha;
+  double dt = 1e-3;        // generalized-alpha step; dopri5 initial step hint [s]
+  double rtol = 1e-6;      // dopri5 relative tolerance
+  double atol = 1e-9;      // dopri5 absolute tolerance [m, rad]
+  double rho_inf = 0.9;    // generalized-alpha spectral radius at h -> inf
+  // A node counts as outside the hub only once it is this far past the exit:
+  // keeps the transition stiffness EI/eps^3 finite at release. [m]
+  double release_length = 0.0;  // 0 = default, 1e-3 * element length
+  double h_min = 1e-12;         // dopri5 step-size collapse threshold [s]
+  long max_steps = 20'000'000;  // either method, whole run
+};
+
+struct Model {
+  std::string name;
+  std::string description;
+  BeamDef beam;
+  HubDef hub;
+  ArmDef arm;
+  Profile theta1, theta2, slide;  // slide is the free length L(t) [m]
+  double initial_tip_deflection = 0.0;  // [m]
+  Eigen::Vector2d gravity = Eigen::Vector2d::Zero();  // global (X, Y) [m/s^2]
+  Formulation formulation = Formulation::consistent;
+  double duration = 0.0;          // [s]
+  double output_interval = 0.01;  // CSV row spacing [s]
+  SolverDef solver;
+
+  // Derived at compile time.
+  double element_length = 0.0;   // l = L_t / n [m]
+  double release_length = 0.0;   // resolved solver.release_length [m]
+  int nodes = 0;                 // n + 1
+  int dofs = 0;                  // 2 (n + 1)
+  ElementMatrices em;            // one set: all elements are equal
+  std::vector<double> mesh_events;  // sorted times in (0, duration) where a node's status changes [s]
+  bool rotates = false;          // theta1 or theta2 moves
+  bool has_gravity = false;      // nonzero gravity
+};
+
+// Fills the derived members; throws std::invalid_argument on a bad model.
+void compile(Model& m);
+
+// Position of node j (0-based) past the hub exit, S_j - L_h, for free length L. [m]
+inline double node_past_exit(const Model& m, int j, double L) {
+  return L - m.beam.length + j * m.element_length;
+}
+
+}  // namespace slidelink

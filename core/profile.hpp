@@ -1,0 +1,28 @@
+#pragma once
+// Joint profiles: closed-form q(t), q'(t), q''(t) for one joint.
+
+namespace slidelink {
+
+enum class ProfileKind { hold, constant_rate, cycloidal };
+
+struct Profile {
+  ProfileKind kind = ProfileKind::hold;
+  double start = 0.0;  // q(0) [m or rad]
+  double rate = 0.0;   // constant_rate: dq/dt [m/s or rad/s]
+  double delta = 0.0;  // cycloidal: total change [m or rad]
+  double time = 1.0;   // cycloidal: duration of the motion [s]
+  double begin = 0.0;  // cycloidal: start time [s]
+};
+
+struct JointValue {
+  double q = 0.0;    // value [m or rad]
+  double qd = 0.0;   // first time derivative
+  double qdd = 0.0;  // second time derivative
+};
+
+JointValue evaluate(const Profile& p, double t);
+
+// True when the profile never moves (lets callers skip work).
+bool is_static(const Profile& p);
+
+}  // namespace slidelink

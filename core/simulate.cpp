@@ -1,0 +1,106 @@
+#include "core/simulate.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+#include "core/integrator.hpp"
+#include "core/statics.hpp"
+
+namespace slidelink {
+
+State initial_state(const Model& m) {
+  State s;
+  s.t = 0.0;
+  s.mesh = mesh_status(m, evaluate(m.slide, 0.0).q);
+  s.qd = Eigen::VectorXd::Zero(m.dofs);
+  s.q = Eigen::VectorXd::Zero(m.dofs);
+  if (m.initial_tip_deflection != 0.0 && s.mesh.active_dofs > 0) {
+    const Eigen::VectorXd unit = static_tip_load(m, s.mesh, 1.0);
+    s.q = unit * (m.initial_tip_deflection / unit[m.dofs - 2]);
+  }
+  return s;
+}
+
+namespace {
+
+// Status of the segment [a, b], from its midpoint so that round-off at the
+// event instants cannot pick the wrong side.
+MeshStatus segment_status(const Model& m, double a, double b) {
+  return mesh_status(m, evaluate(m.slide, 0.5 * (a + b)).q);
+}
+
+// A node that entered the hub is held straight: zero its DOFs and rates.
+void freeze_entered(State& s, const MeshStatus& next) {
+  for (int i = 0; i < next.dof_offset; ++i) s.q[i] = 0.0, s.qd[i] = 0.0;
+  s.mesh = next;
+}
+
+std::string at_time(const std::string& cause, double t) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, " at t = %.9g s", t);
+  return cause + buf;
+}
+
+}  // namespace
+
+RunResult simulate(const Model& m, double interval, const Observer& observe) {
+  RunResult res;
+  State s = initial_state(m);
+  auto integ = make_integrator(m);
+
+  const double T = m.duration;
+  const long n_samples = static_cast<long>(std::floor(T / interval + 1e-9)) + 1;
+  long next = 0;
+  Eigen::VectorXd qs = Eigen::VectorXd::Zero(m.dofs), vs = qs;  // sample buffers
+  auto emit = [&](double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
+    const Kinematics k = arm_kinematics(m, t);
+    MeshStatus ms = s.mesh;
+    update_free_length(m, ms, k.L.q);
+    observe(Sample{t, &k, &ms, &q, &v});
+  };
+  if (observe) emit(0.0, s.q, s.qd);
+  next = 1;
+
+  const auto& ev = m.mesh_events;
+  const size_t n_seg = ev.size() + 1;
+  for (size_t g = 0; g < n_seg; ++g) {
+    const double t_a = g == 0 ? 0.0 : ev[g - 1];
+    const double t_b = g + 1 < n_seg ? ev[g] : T;
+    freeze_entered(s, segment_status(m, t_a, t_b));
+    s.t = t_a;
+    StepOutcome o = integ->begin_segment(s, t_b);
+    ++res.stats.segments;
+    // The step loop: each step is profiles -> assemble -> solve -> integrate.
+    while (o.ok && s.t < t_b) {
+      o = integ->step(s);
+      if (!o.ok) break;
+      const std::string bad = check_state(m, s);
+      if (!bad.empty()) o = {false, bad};
+      // Samples inside the step come from dense output.
+      while (o.ok && next < n_samples) {
+        const double ts = std::min(T, next * interval);
+        if (ts > s.t * (1.0 + 1e-14) + 1e-14) break;
+        if (observe) {
+          integ->interpolate(std::min(ts, s.t), qs, vs);
+          emit(ts, qs, vs);
+        }
+        ++next;
+      }
+    }
+    if (!o.ok) {
+      res.ok = false;
+      res.failure = at_time(o.cause, s.t);
+      break;
+    }
+  }
+  res.t_end = s.t;
+  const RunStats& st = integ->stats();
+  res.stats.steps = st.steps;
+  res.stats.rejected = st.rejected;
+  res.stats.rhs_evals = st.rhs_evals;
+  res.stats.h_min = st.h_min;
+  res.stats.h_max = st.h_max;
+  return res;
+}
+
+}  // namespace slidelink

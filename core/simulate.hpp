@@ -1,0 +1,46 @@
+#pragma once
+// Running a model: initial state, the step loop, samples at output times.
+
+#include <functional>
+#include <string>
+
+#include "core/kinematics.hpp"
+#include "core/state.hpp"
+
+namespace slidelink {
+
+// What an observer sees at a sample time (interpolated from the integrator's
+// dense output; the step size is never forced to hit it).
+struct Sample {
+  double t = 0.0;                 // [s]
+  const Kinematics* kin = nullptr;
+  const MeshStatus* mesh = nullptr;
+  const Eigen::VectorXd* q = nullptr;   // 2(n+1) [m, rad]
+  const Eigen::VectorXd* qd = nullptr;  // 2(n+1) [m/s, rad/s]
+};
+
+using Observer = std::function<void(const Sample&)>;
+
+struct RunStats {
+  long steps = 0;             // accepted steps
+  long rejected = 0;          // rejected steps (adaptive methods)
+  long rhs_evals = 0;         // right-hand side or matrix assemblies
+  double h_min = 0.0, h_max = 0.0;  // smallest/largest accepted step [s]
+  int segments = 0;           // mesh-status segments (events + 1)
+};
+
+struct RunResult {
+  bool ok = true;
+  double t_end = 0.0;         // time reached [s]
+  std::string failure;        // cause when !ok (NaN, step-size collapse, blow-up, ...)
+  RunStats stats;
+};
+
+// Static tip-load shape scaled to the initial tip deflection, rates zero.
+State initial_state(const Model& m);
+
+// Runs [0, duration], calling `observe` at t = k * sample_interval (t = 0 included).
+// Numerical trouble stops the run: the result says when and why.
+RunResult simulate(const Model& m, double sample_interval, const Observer& observe);
+
+}  // namespace slidelink

@@ -1,0 +1,71 @@
+// Profiles, arm kinematics and mesh events: closed forms against numerical
+// differentiation and against the analytic crossing times.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "core/kinematics.hpp"
+#include "core/mesh.hpp"
+#include "tests/support.hpp"
+
+using namespace slidelink;
+
+TEST_CASE("profiles: rates are the derivatives of the values (central differences, tol 1e-6)") {
+  const Profile ps[] = {{ProfileKind::hold, 0.3, 0, 0, 1, 0},
+                        {ProfileKind::constant_rate, 1.8, 0.3, 0, 1, 0},
+                        {ProfileKind::cycloidal, 1.8, 1.0, 1.0, 4.0, 0.5}};
+  for (const Profile& p : ps)
+    for (double t : {0.7, 1.3, 2.2, 3.9}) {
+      const double h = 1e-5;
+      const JointValue a = evaluate(p, t - h), b = evaluate(p, t + h), c = evaluate(p, t);
+      CHECK((b.q - a.q) / (2 * h) == doctest::Approx(c.qd).epsilon(1e-6));
+      CHECK((b.qd - a.qd) / (2 * h) == doctest::Approx(c.qdd).epsilon(1e-6));
+    }
+  const Profile cyc{ProfileKind::cycloidal, 1.8, 1.0, 1.0, 4.0, 0.5};
+  CHECK(evaluate(cyc, 0.0).q == 1.8);
+  CHECK(evaluate(cyc, 10.0).q == doctest::Approx(2.8));
+  CHECK(evaluate(cyc, 4.5).qd == doctest::Approx(0.0));
+  CHECK(evaluate(cyc, 2.5).qd == doctest::Approx(2.0 * 1.0 / 4.0));  // peak rate 2 d / T
+}
+
+TEST_CASE("arm kinematics: hub-frame origin rates match finite differences (tol 1e-6)") {
+  const Model m = test::model_of(test::paper_case(), {"joints.theta1.profile=cycloidal", "joints.theta1.delta=1.5707963",
+                                                     "joints.theta1.time=4", "joints.theta2.profile=constant_rate",
+                                                     "joints.theta2.start=0", "joints.theta2.rate=0.1",
+                                                     "joints.theta1.start=0"});
+  for (double t : {0.3, 1.7, 3.1}) {
+    const double h = 1e-5;
+    const Kinematics a = arm_kinematics(m, t - h), b = arm_kinematics(m, t + h), k = arm_kinematics(m, t);
+    CHECK(((b.o - a.o) / (2 * h) - k.o_dot).norm() < 1e-6);
+    CHECK(((b.o_dot - a.o_dot) / (2 * h) - k.o_ddot).norm() < 1e-6);
+    CHECK((b.theta - a.theta) / (2 * h) == doctest::Approx(k.theta_dot).epsilon(1e-6));
+    CHECK(k.e1.dot(k.e2) == doctest::Approx(0.0));
+    CHECK(k.o.norm() == doctest::Approx(1.0));  // shoulder length
+    CHECK(k.S == doctest::Approx(m.hub.length + k.L.q - m.beam.length));
+  }
+}
+
+TEST_CASE("mesh events: crossing times of a constant-rate slide are exact (tol 1e-12 s)") {
+  const Model m = test::model_of(test::paper_case());
+  // Node j (0-based) is released when L - L_t + j l = release: t = (L_t - j l + r - L0) / V.
+  std::vector<double> expect;
+  for (int j = 0; j <= m.beam.elements; ++j) {
+    const double t = (m.beam.length - j * m.element_length + m.release_length - 1.8) / 0.3;
+    if (t > 0 && t < m.duration) expect.push_back(t);
+  }
+  std::sort(expect.begin(), expect.end());
+  REQUIRE(m.mesh_events.size() == expect.size());
+  for (size_t i = 0; i < expect.size(); ++i) CHECK(std::abs(m.mesh_events[i] - expect[i]) < 1e-12);
+}
+
+TEST_CASE("mesh status: frozen suffix, transition element and its free length") {
+  const Model m = test::model_of(test::paper_case());
+  const MeshStatus s = mesh_status(m, 2.0);  // nodes at -1.6, -0.7, 0.2, 1.1, 2.0 past the exit
+  CHECK(s.first_active == 2);
+  CHECK(s.transition == 1);
+  CHECK(s.transition_free == doctest::Approx(0.2));
+  CHECK(s.active_dofs == 6);
+  const MeshStatus r = mesh_status(m, 1.8 + 0.5 * m.release_length);  // node 2 just past, not released
+  CHECK(r.first_active == 3);
+}

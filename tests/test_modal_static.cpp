@@ -1,0 +1,136 @@
+// Fixed free length, fixed hub: cantilever frequencies and static deflections
+// against Euler-Bernoulli beam theory (physics.md section 8).
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "core/assemble.hpp"
+#include "core/statics.hpp"
+#include "tests/support.hpp"
+
+using namespace slidelink;
+
+namespace {
+
+constexpr double kBetaL[3] = {1.87510407, 4.69409113, 7.85475744};
+
+Model fixed(double L, int n, double me = 0.0) {
+ return test::model_of(test::held_case(L),
+                        {"beam.elements=" + std::to_string(n), "beam.end_mass=" + std::to_string(me)});
+}
+
+// Roots of 1 + cos x cosh x + r x (cos x sinh x - sin x cosh x) = 0 (r = m_e / (rho L)).
+double tip_mass_root(int k, double r) {
+  auto f = [r](double x) {
+    return 1 + std::cos(x) * std::cosh(x) + r * x * (std::cos(x) * std::sinh(x) - std::sin(x) * std::cosh(x));
+  };
+  // With a tip mass the k-th root lies below the k-th clamped-free root, above the (k-1)-th clamped-pinned one.
+  const double lo_start[3] = {0.3, 3.0, 6.5};
+  double a = lo_start[k], b = kBetaL[k] + 1e-9, fa = f(a);
+  // Scale the bracket so that f changes sign.
+  for (double x = a; x < b; x += 0.01)
+    if ((f(x) > 0) != (fa > 0)) { b = x; a = x - 0.01; fa = f(a); break; }
+  for (int it = 0; it < 200; ++it) {
+    const double c = 0.5 * (a + b);
+    if ((f(c) > 0) == (fa > 0)) a = c, fa = f(c); else b = c;
+  }
+  return 0.5 * (a + b);
+}
+
+double omega(double bl, const Model& m, double L) {
+  return bl * bl * std::sqrt(m.beam.EI / (m.beam.mass_per_length * std::pow(L, 4)));
+}
+
+}  // namespace
+
+TEST_CASE("cantilever frequencies converge to beta L = 1.87510, 4.69409, 7.85476") {
+  // L = 1.8 puts the exit on a node; L = 2.0 inside an element (transition element active).
+  for (double L : {1.8, 2.0}) {
+    double prev[3] = {1e9, 1e9, 1e9};
+    for (int n : {4, 8, 16, 32, 64}) {
+      const Model m = fixed(L, n);
+      const Eigen::VectorXd w = natural_frequencies(m, L, 3);
+      REQUIRE(w.size() == 3);
+      for (int k = 0; k < 3; ++k) {
+        const double err = std::abs(w[k] / omega(kBetaL[k], m, L) - 1.0);
+        INFO("L = " << L << ", n = " << n << ", mode " << k + 1 << ", rel err " << err);
+        CHECK(err <= prev[k] * 1.0000001);  // monotone in n
+        prev[k] = err;
+      }
+    }
+    // Finest mesh: relative error bound per mode.
+    CHECK(prev[0] < (L == 1.8 ? 1e-8 : 2e-3));
+    CHECK(prev[1] < (L == 1.8 ? 5e-7 : 2e-3));
+    CHECK(prev[2] < (L == 1.8 ? 5e-6 : 2e-3));
+  }
+}
+
+TEST_CASE("exit on a node: n = 4 (two free elements) within 0.06% / 1% / 25% of the first three modes") {
+  const Model m = fixed(1.8, 4);
+  const Eigen::VectorXd w = natural_frequencies(m, 1.8, 3);
+  CHECK(std::abs(w[0] / omega(kBetaL[0], m, 1.8) - 1) < 6e-4);
+  CHECK(std::abs(w[1] / omega(kBetaL[1], m, 1.8) - 1) < 1e-2);
+  CHECK(std::abs(w[2] / omega(kBetaL[2], m, 1.8) - 1) < 0.25);
+}
+
+TEST_CASE("cantilever with a tip mass: frequency equation roots (rel 5e-6 at n = 64)") {
+  for (double L : {1.8, 2.0}) {
+    const double me = 2.0, r = me / (4.015 * L);
+    const Model m = fixed(L, 64, me);
+    const Eigen::VectorXd w = natural_frequencies(m, L, 3);
+    for (int k = 0; k < 3; ++k) {
+      const double ref = omega(tip_mass_root(k, r), m, L);
+      INFO("L = " << L << " mode " << k + 1 << ": " << w[k] << " vs " << ref);
+      CHECK(std::abs(w[k] / ref - 1) < (L == 1.8 ? 5e-6 : 2e-3));
+    }
+    // The end mass lowers every frequency.
+    const Eigen::VectorXd w0 = natural_frequencies(fixed(L, 64), L, 3);
+    for (int k = 0; k < 3; ++k) CHECK(w[k] < w0[k]);
+  }
+}
+
+TEST_CASE("static tip load gives P L^3 / (3 EI), also with the exit inside an element (rel 1e-10)") {
+  for (double L : {1.8, 2.0, 2.95, 0.5}) {
+    for (int n : {4, 7, 16}) {
+      const Model m = fixed(L, n);
+      const MeshStatus s = mesh_status(m, L);
+      const double P = 3.0;
+      const Eigen::VectorXd q = static_tip_load(m, s, P);
+      const double exact = P * L * L * L / (3 * m.beam.EI);
+      INFO("L = " << L << " n = " << n);
+      CHECK(q[m.dofs - 2] == doctest::Approx(exact).epsilon(1e-10));
+      CHECK(q[m.dofs - 1] == doctest::Approx(P * L * L / (2 * m.beam.EI)).epsilon(1e-10));
+    }
+  }
+}
+
+TEST_CASE("uniform load (gravity across the beam) gives q L^4 / (8 EI) with the exit on a node (rel 1e-10)") {
+  const double L = 1.8;
+  Model m = test::model_of(test::held_case(1.8), {"formulation=consistent", "beam.elements=8"});
+  m.gravity = {0.0, -9.81};
+  const MeshStatus s = mesh_status(m, L);
+  System sys(m);
+  const Kinematics k = arm_kinematics(m, 0.0);
+  assemble_dkf(m, k, s, sys);  // theta = 0: gravity purely transverse, no axial force
+  const int N = s.active_dofs;
+  Eigen::VectorXd x = sys.f.head(N);
+  REQUIRE(sys.K.factor());
+  BandMatrix K = sys.K;
+  K.solve(x.data());
+  const double q = -9.81 * m.beam.mass_per_length;
+  CHECK(x[N - 2] == doctest::Approx(q * std::pow(L, 4) / (8 * m.beam.EI)).epsilon(1e-10));
+}
+
+TEST_CASE("rotation at constant rate: centrifugal stiffening beats spin softening") {
+  // A beam spinning about the hub: first in-plane frequency rises with theta_dot
+  // (Southwell: w^2 ~ w0^2 + k Omega^2 with k > 0 for the first mode of a hub-clamped beam).
+  Model m = test::model_of(test::held_case(1.8), {"formulation=consistent", "beam.elements=16",
+                                                "joints.theta2.profile=constant_rate",
+                                                "joints.theta2.start=0", "joints.theta2.rate=3"});
+  const Kinematics k = arm_kinematics(m, 0.0);
+  const double w0 = natural_frequencies(m, 1.8, 1)[0];
+  const double w = natural_frequencies(m, 1.8, 1, &k)[0];
+  CHECK(w > w0);
+  CHECK(w < std::sqrt(w0 * w0 + 3.0 * 9.0));  // bounded Southwell coefficient (< 3 here)
+}
