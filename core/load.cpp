@@ -103,6 +103,15 @@ class Reader {
     const json* v = get(key, required);
     return Reader(v ? *v : empty, path(key));
   }
+  // Rejects unknown keys up front, so a typo is reported as itself rather
+  // than as the required key it was meant to be.
+  void allow(std::initializer_list<const char*> keys) const {
+    for (auto it = j_.begin(); it != j_.end(); ++it) {
+      bool known = false;
+      for (const char* k : keys) known = known || it.key() == k;
+      if (!known) throw LoadError(path(it.key()), "unknown key");
+    }
+  }
   void finish() const {
     for (auto it = j_.begin(); it != j_.end(); ++it)
       if (!seen_.count(it.key())) throw LoadError(path(it.key()), "unknown key");
@@ -128,6 +137,11 @@ Profile read_profile(Reader r) {
   p.kind = r.choice<ProfileKind>("profile", {{"hold", ProfileKind::hold},
                                              {"constant_rate", ProfileKind::constant_rate},
                                              {"cycloidal", ProfileKind::cycloidal}});
+  switch (p.kind) {
+    case ProfileKind::hold: r.allow({"profile", "start"}); break;
+    case ProfileKind::constant_rate: r.allow({"profile", "start", "rate"}); break;
+    case ProfileKind::cycloidal: r.allow({"profile", "start", "delta", "time", "begin"}); break;
+  }
   p.start = r.number("start");
   switch (p.kind) {
     case ProfileKind::hold: break;
@@ -198,11 +212,14 @@ void apply_overrides(json& j, const std::vector<std::string>& sets) {
 Model model_from_json(const json& j, const std::string& default_name) {
   Model m;
   Reader top(j, "");
+  top.allow({"name", "description", "beam", "hub", "arm", "joints", "initial", "gravity", "formulation",
+             "duration", "output", "solver"});
   m.name = top.string("name", default_name);
   m.description = top.string("description", "");
 
   {
     Reader b = top.object("beam");
+    b.allow({"length", "mass_per_length", "EI", "elements", "end_mass"});
     m.beam.length = b.positive("length");
     m.beam.mass_per_length = b.positive("mass_per_length");
     m.beam.EI = b.positive("EI");
@@ -214,6 +231,7 @@ Model model_from_json(const json& j, const std::string& default_name) {
   }
   {
     Reader h = top.object("hub");
+    h.allow({"length", "mass", "inertia"});
     m.hub.length = h.nonnegative("length");
     m.hub.mass = h.nonnegative("mass", 0.0);
     m.hub.inertia = h.nonnegative("inertia", 0.0);
@@ -221,6 +239,7 @@ Model model_from_json(const json& j, const std::string& default_name) {
   }
   {
     Reader a = top.object("arm", false);
+    a.allow({"shoulder_length", "shoulder_mass", "shoulder_inertia"});
     m.arm.shoulder_length = a.nonnegative("shoulder_length", 0.0);
     m.arm.shoulder_mass = a.nonnegative("shoulder_mass", 0.0);
     m.arm.shoulder_inertia = a.nonnegative("shoulder_inertia", 0.0);
@@ -228,6 +247,7 @@ Model model_from_json(const json& j, const std::string& default_name) {
   }
   {
     Reader js = top.object("joints");
+    js.allow({"theta1", "theta2", "slide"});
     if (js.has("theta1")) m.theta1 = read_profile(js.object("theta1"));
     if (js.has("theta2")) m.theta2 = read_profile(js.object("theta2"));
     m.slide = read_profile(js.object("slide"));
@@ -235,6 +255,7 @@ Model model_from_json(const json& j, const std::string& default_name) {
   }
   {
     Reader i = top.object("initial", false);
+    i.allow({"tip_deflection"});
     m.initial_tip_deflection = i.number("tip_deflection", 0.0);
     i.finish();
   }
@@ -249,11 +270,13 @@ Model model_from_json(const json& j, const std::string& default_name) {
   m.duration = top.positive("duration");
   {
     Reader o = top.object("output", false);
+    o.allow({"interval"});
     m.output_interval = o.positive("interval", 0.01);
     o.finish();
   }
   {
     Reader s = top.object("solver", false);
+    s.allow({"method", "dt", "rtol", "atol", "rho_inf", "release_length", "h_min", "max_steps"});
     SolverDef& sv = m.solver;
     sv.method = s.choice<Method>("method",
                                  {{"generalized_alpha", Method::generalized_alpha},

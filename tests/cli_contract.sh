@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# Command-line contract: exit statuses, the CSV header, no partial files.
+# Usage: cli_contract.sh SLIDELINK_BINARY CASES_DIR
+set -u
+export LC_ALL=C
+bin=$1; cases=$2
+tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
+pass=0; fail=0
+check() { if eval "$2"; then pass=$((pass+1)); else fail=$((fail+1)); echo "FAIL: $1"; fi; }
+
+"$bin" run "$cases/fig04_deploy.json" --csv "$tmp/ok.csv" -q; rc=$?
+check "run exits 0" '[ $rc = 0 ]'
+check "CSV header starts with t,free_length,tip_deflection" 'head -n1 "$tmp/ok.csv" | grep -q "^t,free_length,tip_deflection"'
+check "801 data rows for 4 s at 0.005 s" '[ $(($(wc -l < "$tmp/ok.csv") - 1)) = 801 ]'
+check "first row is t=0 with the initial deflection" 'sed -n 2p "$tmp/ok.csv" | grep -q "^0,1.8,-5.0*e-03"'
+check "no NaN in the CSV" '! grep -qi nan "$tmp/ok.csv"'
+check "no temporary left behind" '[ -z "$(ls -A "$tmp" | grep tmp)" ]'
+
+expect2() {  # name, json text, expected key in the message
+  key=$3
+  printf '%s' "$2" > "$tmp/case.json"
+  "$bin" run "$tmp/case.json" --csv "$tmp/bad.csv" -q 2> "$tmp/err"; rc=$?
+  check "$1: exit 2 (got $rc)" '[ $rc = 2 ]'
+  check "$1: message names $3" 'grep -q -- "$key" "$tmp/err"'
+  check "$1: no CSV written" '[ ! -e "$tmp/bad.csv" ]'
+}
+base=$(cat "$cases/fig04_deploy.json")
+expect2 "malformed JSON" '{ "beam": ' "malformed JSON"
+expect2 "unknown key" "$(echo "$base" | sed 's/"EI"/"EJ"/')" "beam.EJ"
+expect2 "wrong type" "$(echo "$base" | sed 's/"elements": 4/"elements": "four"/')" "beam.elements"
+expect2 "negative length" "$(echo "$base" | sed 's/"length": 3.6/"length": -3.6/')" "beam.length"
+expect2 "zero elements" "$(echo "$base" | sed 's/"elements": 4/"elements": 0/')" "beam.elements"
+expect2 "free length leaves (0, L_t)" "$(echo "$base" | sed 's/"rate": 0.3/"rate": 0.5/')" "joints.slide"
+
+"$bin" run "$tmp/missing.json" --csv "$tmp/bad.csv" -q 2>/dev/null; rc=$?
+check "unreadable file exits 2" '[ $rc = 2 ] && [ ! -e "$tmp/bad.csv" ]'
+"$bin" run "$cases/fig04_deploy.json" --csv "$tmp/bad.csv" --set beam.elemnts=8 -q 2>"$tmp/err"; rc=$?
+check "--set with a typo exits 2 naming the key" '[ $rc = 2 ] && grep -q beam.elemnts "$tmp/err" && [ ! -e "$tmp/bad.csv" ]'
+"$bin" run "$cases/fig04_deploy.json" --csv "$tmp/c.csv" --set formulation=consistent --set beam.elements=8 -q; rc=$?
+check "--set formulation=consistent beam.elements=8 runs" '[ $rc = 0 ] && [ -s "$tmp/c.csv" ]'
+"$bin" --bogus-option >/dev/null 2>&1; rc=$?
+check "bad command line exits 2" '[ $rc = 2 ]'
+"$bin" --help > "$tmp/help"; rc=$?
+check "--help lists the commands" '[ $rc = 0 ] && grep -q run "$tmp/help" && grep -q info "$tmp/help"'
+"$bin" info "$cases/fig05_retract.json" > "$tmp/info"; rc=$?
+check "info prints frequencies and crossings" '[ $rc = 0 ] && grep -q frequencies "$tmp/info" && grep -q "node crossings" "$tmp/info"'
+
+echo "$pass passed, $fail failed"
+[ $fail = 0 ]

@@ -1,0 +1,65 @@
+// Energy: conservation at fixed length, and the energy identity of a beam
+// sliding out of a fixed hub: d/dt E_free = -1/2 EI V w''(exit)^2.
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include "core/assemble.hpp"
+#include "core/shape.hpp"
+#include "tests/support.hpp"
+
+using namespace slidelink;
+
+TEST_CASE("fixed length, fixed hub: energy is conserved (gen-alpha rho_inf=1: rel 1e-9; dopri5: rel 1e-6)") {
+  for (std::string form : {"paper", "consistent"})
+    for (double L : {1.8, 2.0}) {
+      for (std::string method : {"generalized_alpha", "dopri5"}) {
+        const Model m = test::model_of(test::held_case(L),
+                                       {"formulation=" + form, "duration=2",
+                                        "solver.method=" + method, "solver.rho_inf=1",
+                                        "solver.dt=1e-3", "solver.rtol=1e-10", "solver.atol=1e-13",
+                                        "beam.end_mass=1.5"});
+        const test::Trace tr = test::run_trace(m, 0.01, true);
+        REQUIRE(tr.result.ok);
+        double drift = 0;
+        for (double e : tr.energy) drift = std::max(drift, std::abs(e / tr.energy.front() - 1));
+        INFO(form << " L=" << L << " " << method << " drift " << drift);
+        CHECK(drift < (method == "dopri5" ? 1e-6 : 1e-9));
+      }
+    }
+}
+
+namespace {
+// Mismatch of the energy balance over the run, relative to the energy that flowed out.
+double energy_identity_mismatch(int n, double* flowed = nullptr) {
+  const double V = 0.3;
+  const Model m = test::model_of(
+      test::paper_case(), {"formulation=consistent", "beam.elements=" + std::to_string(n), "duration=3",
+                           "solver.rho_inf=1", "solver.dt=2e-5", "solver.release_length=1e-7"});
+  std::vector<double> E, F;
+  const double dt = 1e-4;
+  simulate(m, dt, [&](const Sample& s) {
+    E.push_back(elastic_energy(m, *s.mesh, *s.q, *s.qd));
+    const double s_exit = m.beam.length - s.kin->L.q + 1e-10;
+    const double curv = shape_at(m, *s.q, s_exit, s.kin->L.q).curv;
+    F.push_back(-0.5 * m.beam.EI * V * curv * curv);
+  });
+  double integral = 0;
+  for (size_t i = 1; i < F.size(); ++i) integral += 0.5 * dt * (F[i] + F[i - 1]);
+  if (flowed) *flowed = integral;
+  return std::abs((E.back() - E.front()) - integral) / std::abs(integral);
+}
+}  // namespace
+
+TEST_CASE("consistent formulation, constant-speed deployment: dE/dt = -1/2 EI V w''(exit)^2 (rel 5e-5, shrinking with n)") {
+  double prev = 1e9;
+  for (int n : {4, 8, 16}) {
+    double flowed = 0;
+    const double mis = energy_identity_mismatch(n, &flowed);
+    INFO("n = " << n << ": energy out " << flowed << " J, mismatch " << mis);
+    CHECK(flowed < 0.0);
+    CHECK(mis < 5e-5);
+    CHECK(mis <= prev);
+    prev = mis;
+  }
+}
