@@ -1,1 +1,7 @@
-
+# Benchmarks are programs, not tests: build with the project, run by hand
+# (see README "Benchmarks").
+add_executable(bench_cases bench_cases.cpp)
+target_link_libraries(bench_cases PRIVATE slidelink_core)
+if(SLIDELINK_RENDER)
+  include(render.cmake OPTIONAL)
+endif()

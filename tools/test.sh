@@ -3,4 +3,4 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 tools/setup.sh "$@"
-ctest --test-dir "${BUILD_DIR:-build}" --output-on-failure -j"$(nproc)"
+ctest --test-dir "${BUILD_DIR:-build}" --output-on-failure -j"$(nproc)" ${CTEST_ARGS:-}

@@ -1,0 +1,59 @@
+// CPU time per paper case: median of repeated runs, per formulation and
+// integrator. Usage: bench_cases [CASES_DIR] [--repeat N]
+#include <algorithm>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/load.hpp"
+#include "core/simulate.hpp"
+
+namespace {
+double cpu_ms() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string dir = "cases";
+  int repeat = 21;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--repeat" && i + 1 < argc) repeat = std::atoi(argv[++i]);
+    else dir = a;
+  }
+  std::vector<std::filesystem::path> cases;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    if (e.path().extension() == ".json") cases.push_back(e.path());
+  std::sort(cases.begin(), cases.end());
+
+  std::printf("%-32s %-11s %-18s %8s %8s %10s %10s\n", "case", "formulation", "method", "steps",
+              "rejected", "median_ms", "us/step");
+  for (const auto& p : cases)
+    for (const char* form : {"paper", "consistent"})
+      for (const char* method : {"generalized_alpha", "dopri5"}) {
+        const slidelink::Model m = slidelink::load_case(
+            p.string(), {std::string("formulation=") + form, std::string("solver.method=") + method});
+        std::vector<double> t;
+        slidelink::RunResult r;
+        double sink = 0;
+        for (int k = 0; k < (std::string(method) == "dopri5" ? std::max(3, repeat / 5) : repeat); ++k) {
+          const double t0 = cpu_ms();
+          // Same work as `slidelink run` minus formatting: the tip at every output time.
+          r = slidelink::simulate(m, m.output_interval,
+                                  [&](const slidelink::Sample& s) { sink += (*s.q)[m.dofs - 2]; });
+          t.push_back(cpu_ms() - t0);
+        }
+        std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
+        const double med = t[t.size() / 2];
+        std::printf("%-32s %-11s %-18s %8ld %8ld %10.3f %10.3f%s\n", m.name.c_str(), form, method,
+                    r.stats.steps, r.stats.rejected, med, 1e3 * med / std::max(1L, r.stats.steps),
+                    r.ok ? "" : "  FAILED");
+        if (sink == 12345.678) std::puts("");  // keeps the observer's work alive
+      }
+  return 0;
+}

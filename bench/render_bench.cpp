@@ -1,0 +1,305 @@
+// Render/record benchmark: ms per 1280x720 frame for each stage and end to
+// end, and the same frames drawn by matplotlib (Agg + FFMpegWriter / PNG) in
+// the same run, as a ratio.
+//
+//   render_bench [CASE.json] [--frames N] [--size WxH] [--preset P] [--no-matplotlib]
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+#include <string>
+#include <vector>
+
+
+#include "core/load.hpp"
+#include "core/shape.hpp"
+#include "render/animation.hpp"
+#include "render/canvas.hpp"
+#include "render/frame_sink.hpp"
+#include "render/png_io.hpp"
+#include "render/scene.hpp"
+#include "render/yuv.hpp"
+
+using namespace slidelink;
+using namespace slidelink::render;
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+// Debian's interpreter, where python3-matplotlib installs (a pyenv python3 on PATH lacks it).
+const char* kPython = "/usr/bin/python3";
+
+double ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
+
+// The matplotlib counterpart: the same frames (beam per element as lines, nodes,
+// hub, tip trace, a text panel and a strip chart), Agg at the same pixel size.
+const char* kMatplotlib = R"PY(
+import json, sys, time
+import matplotlib
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+from matplotlib.animation import FFMpegWriter
+d = json.load(open(sys.argv[1])); mode = sys.argv[2]; out = sys.argv[3]
+W, H = d["width"], d["height"]
+fig = plt.figure(figsize=(W / 100, H / 100), dpi=100, facecolor="#16191f")
+ax = fig.add_axes([0.26, 0, 0.74, 1]); ax.set_facecolor("#16191f"); ax.set_aspect("equal"); ax.axis("off")
+ax.set_xlim(d["xlim"]); ax.set_ylim(d["ylim"])
+sc = fig.add_axes([0.02, 0.2, 0.22, 0.25]); sc.set_xlim(0, d["duration"]); sc.set_ylim(d["tip_lo"], d["tip_hi"])
+txt = fig.text(0.01, 0.98, "", color="w", va="top", family="DejaVu Sans", fontsize=10)
+frames = d["frames"]
+lines = [ax.plot([], [], lw=4, solid_capstyle="butt")[0] for _ in range(frames[0]["elements"] + 1)]
+nodes, = ax.plot([], [], "o", color="#f2f2f2", ms=5)
+hub, = ax.plot([], [], color="#c8ccd4", lw=2)
+trace, = ax.plot([], [], color="#4fd1c5", alpha=0.45, lw=1)
+strip, = sc.plot([], [], color="#4fd1c5")
+def draw(k):
+    f = frames[k]
+    for i, ln in enumerate(lines):
+        if i < len(f["parts"]):
+            p = f["parts"][i]; ln.set_data(p["x"], p["y"]); ln.set_color(p["c"])
+        else:
+            ln.set_data([], [])
+    nodes.set_data(f["nx"], f["ny"]); hub.set_data(f["hx"], f["hy"])
+    trace.set_data(d["tipx"][:k + 1], d["tipy"][:k + 1])
+    strip.set_data(d["t"][:k + 1], d["tipmm"][:k + 1])
+    txt.set_text("%s\nt = %.3f s\nL = %.4f m\ntip = %+.3f mm\ntransition %s" %
+                 (d["name"], d["t"][k], f["L"], d["tipmm"][k], f["tr"]))
+t0 = time.perf_counter()
+if mode == "mp4":
+    w = FFMpegWriter(fps=d["fps"], codec="libx264", extra_args=["-preset", "veryfast", "-pix_fmt", "yuv420p"])
+    with w.saving(fig, out, dpi=100):
+        for k in range(len(frames)):
+            draw(k); w.grab_frame(facecolor=fig.get_facecolor())
+else:
+    for k in range(len(frames)):
+        draw(k); fig.savefig("%s/f%05d.png" % (out, k), dpi=100, facecolor=fig.get_facecolor())
+print("%.3f" % ((time.perf_counter() - t0) * 1e3 / len(frames)))
+)PY";
+
+// "a,b,c" lists built by appends (GCC 12 warns falsely, -Wrestrict, on chains of operator+).
+void add(std::string& list, double v) {
+  if (!list.empty()) list.push_back(',');
+  list.append(std::to_string(v));
+}
+
+std::string hex(Rgba c) {
+  char b[8];
+  std::snprintf(b, sizeof b, "#%02x%02x%02x", c.r, c.g, c.b);
+  return b;
+}
+
+// Writes the frames' geometry (world coordinates, magnified) for the Python side.
+void dump_frames(const RunRecord& run, const SceneRenderer& scene, int W, int H, int fps, const std::string& path) {
+  const Model& m = run.model;
+  const double K = scene.magnify();
+  std::ofstream o(path);
+  double xl = 1e300, xh = -1e300, yl = 1e300, yh = -1e300, tl = 1e300, th = -1e300;
+  std::string frames, tipx, tipy, tt, tmm;
+  for (std::size_t k = 0; k < run.frames.size(); ++k) {
+    const FrameState& f = run.frames[k];
+    std::string parts;
+    for (int i = 0; i < m.beam.elements; ++i) {
+      std::string xs, ys;
+      for (int j = 0; j <= 16; ++j) {
+        const Eigen::Vector2d p = global_point(m, f.kin, f.q, (i + j / 16.0) * m.element_length, K);
+        add(xs, p.x());
+        add(ys, p.y());
+        xl = std::min(xl, p.x()), xh = std::max(xh, p.x()), yl = std::min(yl, p.y()), yh = std::max(yh, p.y());
+      }
+      const Rgba c = i == f.mesh.transition ? palette::transition
+                     : i + 1 < f.mesh.first_active ? palette::frozen
+                                                   : (i % 2 ? palette::free_b : palette::free_a);
+      if (i) parts.push_back(',');
+      parts += "{\"x\":[" + xs + "],\"y\":[" + ys + "],\"c\":\"" + hex(c) + "\"}";
+    }
+    std::string nx, ny;
+    for (int j = 0; j <= m.beam.elements; ++j) {
+      const Eigen::Vector2d p = global_point(m, f.kin, f.q, j * m.element_length, K);
+      add(nx, p.x());
+      add(ny, p.y());
+    }
+    const Eigen::Vector2d h0 = f.kin.o, h1 = f.kin.o + m.hub.length * f.kin.e1;
+    const Eigen::Vector2d tip = global_point(m, f.kin, f.q, m.beam.length, K);
+    const double mm = 1e3 * run.tip_deflection(k);
+    tl = std::min(tl, mm), th = std::max(th, mm);
+    add(tipx, tip.x());
+    add(tipy, tip.y());
+    add(tt, f.t);
+    add(tmm, mm);
+    if (k) frames.push_back(',');
+    frames += "{\"elements\":" + std::to_string(m.beam.elements) + ",\"L\":" + std::to_string(f.kin.L.q) +
+              ",\"tr\":\"" + std::to_string(f.mesh.transition + 1) + "\",\"parts\":[" + parts + "],\"nx\":[" + nx +
+              "],\"ny\":[" + ny + "],\"hx\":[" + std::to_string(h0.x()) + "," + std::to_string(h1.x()) +
+              "],\"hy\":[" + std::to_string(h0.y()) + "," + std::to_string(h1.y()) + "]}";
+  }
+  const double pad = 0.05 * std::max(xh - xl, yh - yl);
+  o << "{\"name\":\"" << m.name << "\",\"width\":" << W << ",\"height\":" << H << ",\"fps\":" << fps
+    << ",\"duration\":" << m.duration << ",\"xlim\":[" << xl - pad << "," << xh + pad << "],\"ylim\":[" << yl - pad
+    << "," << yh + pad << "],\"tip_lo\":" << tl - 0.5 << ",\"tip_hi\":" << th + 0.5 << ",\"tipx\":[" << tipx
+    << "],\"tipy\":[" << tipy << "],\"t\":[" << tt << "],\"tipmm\":[" << tmm << "],\"frames\":[" << frames << "]}";
+}
+
+double run_python(const std::string& script, const std::string& data, const std::string& mode, const std::string& out) {
+  const std::string cmd = std::string(kPython) + " " + script + " " + data + " " + mode + " " + out + " 2>/dev/null";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return -1;
+  char buf[64] = {};
+  const bool got = std::fgets(buf, sizeof buf, p) != nullptr;
+  const int rc = pclose(p);
+  return got && rc == 0 ? std::atof(buf) : -1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string case_path = std::string(SLIDELINK_SOURCE_DIR) + "/cases/fig07_deploy_rotate.json";
+  int W = 1280, H = 720, fps = 30;
+  long max_frames = -1;
+  bool mpl = true;
+  std::string preset = "veryfast";
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--frames" && i + 1 < argc) max_frames = std::atol(argv[++i]);
+    else if (a == "--size" && i + 1 < argc) std::sscanf(argv[++i], "%dx%d", &W, &H);
+    else if (a == "--preset" && i + 1 < argc) preset = argv[++i];
+    else if (a == "--no-matplotlib") mpl = false;
+    else if (a[0] != '-') case_path = a;
+    else {
+      std::fprintf(stderr, "usage: render_bench [CASE.json] [--frames N] [--size WxH] [--preset P] [--no-matplotlib]\n");
+      return 2;
+    }
+  }
+  Model m;
+  try {
+    m = load_case(case_path);
+  } catch (const LoadError& e) {
+    std::fprintf(stderr, "render_bench: %s\n", e.what());
+    return 2;
+  }
+  const fs::path tmp = fs::temp_directory_path() / ("slidelink_bench_" + std::to_string(::getpid()));
+  fs::create_directories(tmp);
+
+  auto t0 = Clock::now();
+  RunRecord run = record_run(m, 1.0 / fps);
+  const double sim_ms = ms(t0, Clock::now());
+  if (!run.ok) {
+    std::fprintf(stderr, "render_bench: numerical failure: %s\n", run.failure.c_str());
+    return 3;
+  }
+  if (max_frames > 0 && static_cast<long>(run.frames.size()) > max_frames) run.frames.resize(max_frames);
+  const long N = static_cast<long>(run.frames.size());
+  std::printf("render_bench: %s, %ld frames %dx%d @ %d fps, %d elements, 2 threads max; %u cores\n",
+              m.name.c_str(), N, W, H, fps, m.beam.elements, std::thread::hardware_concurrency());
+  std::printf("  %-44s %8.2f ms total (%.3f ms/frame)\n", "simulate (dense output at frame times)", sim_ms, sim_ms / N);
+
+  // 1. Scene + overlay, kept in memory for the later stages.
+  Canvas canvas(W, H, font_px_for(H));
+  SceneOptions so;
+  const SceneRenderer scene(run, W, H, so);
+  // Frames are drawn into one reused buffer (as the pipeline's pool does) and
+  // copied out untimed: first-touch page faults cost ~20 ms per 3.7 MB here.
+  std::vector<Image> frames(static_cast<std::size_t>(N), Image(W, H));
+  Image work;
+  double render_ms = 0;
+  for (long k = 0; k < N; ++k) {
+    t0 = Clock::now();
+    scene.draw(canvas, static_cast<std::size_t>(k), work);
+    render_ms += ms(t0, Clock::now());
+    frames[k].rgba = work.rgba;
+  }
+  render_ms /= N;
+  std::printf("  %-44s %8.2f ms/frame\n", "scene + overlay (OSMesa llvmpipe, readback)", render_ms);
+  Image tmpimg;
+  SceneOptions bare;
+  bare.overlay = false;
+  const SceneRenderer scene_bare(run, W, H, bare);
+  t0 = Clock::now();
+  for (long k = 0; k < N; ++k) scene_bare.draw(canvas, static_cast<std::size_t>(k), tmpimg);
+  std::printf("  %-44s %8.2f ms/frame\n", "  of which scene only (--no-overlay)", ms(t0, Clock::now()) / N);
+
+  // 2. RGBA -> yuv420p alone (the conversion inside the MP4 sink).
+  {
+    std::vector<std::uint8_t> yuv(static_cast<std::size_t>(W) * H * 3 / 2);  // planar Y, U, V
+    std::uint8_t* py = yuv.data();
+    std::uint8_t* pu = py + static_cast<std::size_t>(W) * H;
+    std::uint8_t* pv = pu + static_cast<std::size_t>(W) * H / 4;
+    t0 = Clock::now();
+    for (long k = 0; k < N; ++k) rgba_to_yuv420p_bt709(frames[k].rgba.data(), W, H, py, W, pu, W / 2, pv, W / 2);
+    std::printf("  %-44s %8.2f ms/frame\n", "RGBA -> yuv420p BT.709 (fixed point)", ms(t0, Clock::now()) / N);
+  }
+  // 3. MP4 sink alone: conversion + x264 + mux.
+  {
+    auto sink = make_mp4_sink((tmp / "enc.mp4").string(), Mp4Options{preset, 20, 0});
+    t0 = Clock::now();
+    sink->open(W, H, fps);
+    for (const Image& f : frames) sink->write(f);
+    sink->finish();
+    std::printf("  %-44s %8.2f ms/frame\n", ("MP4 write (convert + x264 " + preset + " + mux)").c_str(),
+                ms(t0, Clock::now()) / N);
+  }
+  // 4. PNG frames alone.
+  {
+    PngSequenceSink sink((tmp / "png").string());
+    t0 = Clock::now();
+    sink.open(W, H, fps);
+    for (const Image& f : frames) sink.write(f);
+    sink.finish();
+    std::printf("  %-44s %8.2f ms/frame\n", "PNG write (zlib level 1, no filter)", ms(t0, Clock::now()) / N);
+  }
+  frames.clear();
+  frames.shrink_to_fit();
+  // 5. End to end: render and encode overlapped in two threads.
+  double e2e_mp4 = 0, e2e_png = 0;
+  {
+    auto sink = make_mp4_sink((tmp / "e2e.mp4").string(), Mp4Options{preset, 20, 0});
+    AnimationOptions ao;
+    ao.width = W, ao.height = H, ao.fps = fps;
+    t0 = Clock::now();
+    const AnimationStats st = render_animation(run, ao, *sink);
+    e2e_mp4 = ms(t0, Clock::now()) / N;
+    std::printf("  %-44s %8.2f ms/frame  (render %.2f, write %.2f in parallel)\n", "END TO END -> MP4 (2 threads)",
+                e2e_mp4, st.render_ms, st.write_ms);
+  }
+  {
+    PngSequenceSink sink((tmp / "e2e_png").string());
+    AnimationOptions ao;
+    ao.width = W, ao.height = H, ao.fps = fps;
+    t0 = Clock::now();
+    render_animation(run, ao, sink);
+    e2e_png = ms(t0, Clock::now()) / N;
+    std::printf("  %-44s %8.2f ms/frame\n", "END TO END -> PNG frames (2 threads)", e2e_png);
+  }
+  // 6. matplotlib, same frames, same machine, same run.
+  if (mpl) {
+    if (std::system((std::string(kPython) + " -c 'import matplotlib' >/dev/null 2>&1").c_str()) != 0) {
+      std::printf("  matplotlib: skipped (python3-matplotlib not installed: apt-get install python3-matplotlib)\n");
+    } else {
+      const std::string script = (tmp / "mpl.py").string(), data = (tmp / "frames.json").string();
+      std::ofstream(script) << kMatplotlib;
+      dump_frames(run, scene, W, H, fps, data);
+      fs::create_directories(tmp / "mpl_png");
+      const bool have_ffmpeg = std::system("command -v ffmpeg >/dev/null 2>&1") == 0;
+      const double mpl_mp4 = have_ffmpeg ? run_python(script, data, "mp4", (tmp / "mpl.mp4").string()) : -1;
+      const double mpl_png = run_python(script, data, "png", (tmp / "mpl_png").string());
+      if (mpl_mp4 > 0)
+        std::printf("  %-44s %8.2f ms/frame  -> slidelink is %.1fx faster\n", "matplotlib Agg + FFMpegWriter -> MP4",
+                    mpl_mp4, mpl_mp4 / e2e_mp4);
+      else
+        std::printf("  matplotlib MP4: skipped (%s)\n", have_ffmpeg ? "script failed" : "no ffmpeg binary: apt-get install ffmpeg");
+      if (mpl_png > 0)
+        std::printf("  %-44s %8.2f ms/frame  -> slidelink is %.1fx faster\n", "matplotlib Agg savefig -> PNG frames",
+                    mpl_png, mpl_png / e2e_png);
+      else
+        std::printf("  matplotlib PNG: skipped (script failed)\n");
+    }
+  }
+  std::printf("  target: end to end MP4 < 8 ms/frame at 1280x720: %s\n", e2e_mp4 < 8.0 ? "met" : "NOT met");
+  std::error_code ec;
+  fs::remove_all(tmp, ec);
+  return 0;
+}
