@@ -44,9 +44,13 @@ std::string at_time(const std::string& cause, double t) {
 }  // namespace
 
 RunResult simulate(const Model& m, double interval, const Observer& observe) {
+  auto integ = make_integrator(m);
+  return simulate(m, interval, observe, *integ);
+}
+
+RunResult simulate(const Model& m, double interval, const Observer& observe, Integrator& integ) {
   RunResult res;
   State s = initial_state(m);
-  auto integ = make_integrator(m);
 
   const double T = m.duration;
   const long n_samples = static_cast<long>(std::floor(T / interval + 1e-9)) + 1;
@@ -68,11 +72,11 @@ RunResult simulate(const Model& m, double interval, const Observer& observe) {
     const double t_b = g + 1 < n_seg ? ev[g] : T;
     freeze_entered(s, segment_status(m, t_a, t_b));
     s.t = t_a;
-    StepOutcome o = integ->begin_segment(s, t_b);
+    StepOutcome o = integ.begin_segment(s, t_b);
     ++res.stats.segments;
     // The step loop: each step is profiles -> assemble -> solve -> integrate.
     while (o.ok && s.t < t_b) {
-      o = integ->step(s);
+      o = integ.step(s);
       if (!o.ok) break;
       const std::string bad = check_state(m, s);
       if (!bad.empty()) o = {false, bad};
@@ -81,7 +85,7 @@ RunResult simulate(const Model& m, double interval, const Observer& observe) {
         const double ts = std::min(T, next * interval);
         if (ts > s.t * (1.0 + 1e-14) + 1e-14) break;
         if (observe) {
-          integ->interpolate(std::min(ts, s.t), qs, vs);
+          integ.interpolate(std::min(ts, s.t), qs, vs);
           emit(ts, qs, vs);
         }
         ++next;
@@ -94,7 +98,7 @@ RunResult simulate(const Model& m, double interval, const Observer& observe) {
     }
   }
   res.t_end = s.t;
-  const RunStats& st = integ->stats();
+  const RunStats& st = integ.stats();
   res.stats.steps = st.steps;
   res.stats.rejected = st.rejected;
   res.stats.rhs_evals = st.rhs_evals;

@@ -39,8 +39,13 @@ struct RunResult {
 // Static tip-load shape scaled to the initial tip deflection, rates zero.
 State initial_state(const Model& m);
 
+class Integrator;
+
 // Runs [0, duration], calling `observe` at t = k * sample_interval (t = 0 included).
 // Numerical trouble stops the run: the result says when and why.
 RunResult simulate(const Model& m, double sample_interval, const Observer& observe);
+// The same with an integrator supplied by the caller (library baselines, tests).
+RunResult simulate(const Model& m, double sample_interval, const Observer& observe,
+                   Integrator& integ);
 
 }  // namespace slidelink
