@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 PACKAGES=(cmake ninja-build g++ libeigen3-dev nlohmann-json3-dev doctest-dev libcli11-dev)
 # Render stack (render/, issue 3).
 PACKAGES+=(libosmesa6-dev libimgui-dev libavcodec-dev libavformat-dev libswscale-dev libavutil-dev
-           libpng-dev fonts-dejavu-core pkg-config)
+           libpng-dev libstb-dev fonts-dejavu-core pkg-config)
 
 missing=()
 for p in "${PACKAGES[@]}"; do

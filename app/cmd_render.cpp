@@ -1,0 +1,244 @@
+// render, plot, contact-sheet: pictures of runs (render/ library).
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "app/commands.hpp"
+#include "core/load.hpp"
+#include "core/simulate.hpp"
+#include "render/animation.hpp"
+#include "render/contact_sheet.hpp"
+#include "render/frame_sink.hpp"
+#include "render/plot.hpp"
+#include "render/png_io.hpp"
+
+namespace slidelink::app {
+
+namespace {
+
+using namespace slidelink::render;
+
+// "1280x720" -> (1280, 720); false on bad syntax or a size out of [16, 8192].
+bool parse_size(const std::string& s, int& w, int& h) {
+  int n = 0;
+  if (std::sscanf(s.c_str(), "%dx%d%n", &w, &h, &n) != 2 || n != static_cast<int>(s.size())) return false;
+  return w >= 16 && h >= 16 && w <= 8192 && h <= 8192;
+}
+
+int fail(const char* cmd, const std::string& msg, int code) {
+  std::fprintf(stderr, "slidelink %s: error: %s\n", cmd, msg.c_str());
+  return code;
+}
+
+// Loads a case: LoadError -> exit 2.
+bool load(const char* cmd, const std::string& path, const std::vector<std::string>& sets, Model& m, int& code) {
+  try {
+    m = load_case(path, sets);
+    return true;
+  } catch (const LoadError& e) {
+    code = fail(cmd, e.what(), bad_input);
+    return false;
+  }
+}
+
+struct RenderArgs {
+  std::string case_path, mp4, png_dir, size = "1280x720", preset = "veryfast";
+  std::vector<std::string> sets;
+  int fps = 30, crf = 20;
+  double magnify = 0.0;
+  bool no_overlay = false, no_trace = false, quiet = false;
+};
+
+int cmd_render(const RenderArgs& a) {
+  const char* cmd = "render";
+  int w = 0, h = 0;
+  if (!parse_size(a.size, w, h)) return fail(cmd, "--size '" + a.size + "': expected WxH, 16..8192", bad_input);
+  if (!a.mp4.empty() && (w % 2 || h % 2))
+    return fail(cmd, "--size " + a.size + ": MP4 (yuv420p) needs even width and height", bad_input);
+  if (a.fps < 1 || a.fps > 240) return fail(cmd, "--fps must be in [1, 240]", bad_input);
+  if (a.magnify < 0.0 || !std::isfinite(a.magnify)) return fail(cmd, "--magnify must be positive", bad_input);
+  if (a.mp4.empty() && a.png_dir.empty()) return fail(cmd, "give --mp4 FILE and/or --png-dir DIR", bad_input);
+  int code = ok;
+  Model m;
+  if (!load(cmd, a.case_path, a.sets, m, code)) return code;
+  try {
+    // Open the writers before the (possibly long) simulation: a missing encoder fails fast.
+    TeeSink sink;
+    if (!a.mp4.empty()) sink.add(make_mp4_sink(a.mp4, Mp4Options{a.preset, a.crf, 0}));
+    if (!a.png_dir.empty()) sink.add(std::make_unique<PngSequenceSink>(a.png_dir));
+    const RunRecord run = record_run(m, 1.0 / a.fps);
+    if (!run.ok)
+      return fail(cmd, "numerical failure: " + run.failure + " (no output written)", numerical_failure);
+    AnimationOptions opt;
+    opt.width = w, opt.height = h, opt.fps = a.fps;
+    opt.scene.magnify = a.magnify;
+    opt.scene.overlay = !a.no_overlay;
+    opt.scene.trace = !a.no_trace;
+    opt.progress = !a.quiet && ::isatty(STDERR_FILENO);
+    const AnimationStats st = render_animation(run, opt, sink);
+    if (!a.quiet)
+      std::fprintf(stderr, "%s: %ld frames %dx%d @ %d fps, deflection x%g -> %s%s%s  (%.2f ms/frame)\n",
+                   m.name.c_str(), st.frames, w, h, a.fps, st.magnify, a.mp4.c_str(),
+                   a.mp4.empty() || a.png_dir.empty() ? "" : " + ", a.png_dir.c_str(), st.wall_ms);
+  } catch (const RenderError& e) {
+    return fail(cmd, e.what(), io_error);
+  }
+  return ok;
+}
+
+struct SheetArgs {
+  std::string case_path, png, tile = "400x225";
+  std::vector<std::string> sets;
+  int frames = 12, columns = 4, fps = 30;
+  double magnify = 0.0;
+};
+
+int cmd_sheet(const SheetArgs& a) {
+  const char* cmd = "contact-sheet";
+  ContactSheetOptions o;
+  if (!parse_size(a.tile, o.tile_width, o.tile_height))
+    return fail(cmd, "--tile '" + a.tile + "': expected WxH, 16..8192", bad_input);
+  if (a.frames < 1 || a.frames > 400) return fail(cmd, "--frames must be in [1, 400]", bad_input);
+  if (a.columns < 1 || a.columns > 64) return fail(cmd, "--columns must be in [1, 64]", bad_input);
+  if (a.magnify < 0.0 || !std::isfinite(a.magnify)) return fail(cmd, "--magnify must be positive", bad_input);
+  o.frames = a.frames, o.columns = a.columns, o.magnify = a.magnify;
+  int code = ok;
+  Model m;
+  if (!load(cmd, a.case_path, a.sets, m, code)) return code;
+  try {
+    const RunRecord run = record_run(m, 1.0 / a.fps);
+    if (!run.ok) return fail(cmd, "numerical failure: " + run.failure + " (no output written)", numerical_failure);
+    write_png(a.png, render_contact_sheet(run, o));
+  } catch (const RenderError& e) {
+    return fail(cmd, e.what(), io_error);
+  }
+  return ok;
+}
+
+struct PlotArgs {
+  std::string png, size = "1000x620", title;
+};
+
+// One series: a case file with its own overrides and optional label.
+struct SeriesSpec {
+  std::string path, label;
+  std::vector<std::string> sets;
+};
+
+// The series list from the plot's free arguments, in order:
+// `CASE [--set K=V]... [--label TEXT]`; a --set before the first CASE applies to all.
+bool parse_series(const std::vector<std::string>& args, std::vector<SeriesSpec>& out, std::string& err) {
+  std::vector<std::string> common;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& t = args[i];
+    std::string key, value;
+    bool has_value = false;
+    if (t.rfind("--", 0) == 0) {
+      const auto eq = t.find('=');
+      key = t.substr(0, eq);
+      if (eq != std::string::npos) value = t.substr(eq + 1), has_value = true;
+      if (key != "--set" && key != "--label") return err = "unknown option " + key, false;
+      if (!has_value) {
+        if (i + 1 >= args.size()) return err = key + " needs a value", false;
+        value = args[++i];
+      }
+      if (key == "--set") {
+        (out.empty() ? common : out.back().sets).push_back(value);
+      } else {
+        if (out.empty()) return err = "--label must follow its CASE", false;
+        out.back().label = value;
+      }
+    } else {
+      out.push_back(SeriesSpec{t, "", common});
+    }
+  }
+  if (out.empty()) return err = "give at least one CASE", false;
+  return true;
+}
+
+int cmd_plot(const PlotArgs& a, const std::vector<std::string>& extras) {
+  const char* cmd = "plot";
+  PlotOptions po;
+  if (!parse_size(a.size, po.width, po.height)) return fail(cmd, "--size '" + a.size + "': expected WxH", bad_input);
+  if (a.png.empty()) return fail(cmd, "--png FILE is required", bad_input);
+  std::vector<SeriesSpec> specs;
+  std::string err;
+  if (!parse_series(extras, specs, err)) return fail(cmd, err, bad_input);
+  std::vector<Model> models(specs.size());
+  int code = ok;
+  for (std::size_t i = 0; i < specs.size(); ++i)
+    if (!load(cmd, specs[i].path, specs[i].sets, models[i], code)) return code;
+  std::vector<PlotSeries> series;
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    const Model& m = models[i];
+    PlotSeries s;
+    s.label = specs[i].label;
+    if (s.label.empty()) {
+      s.label = m.name;
+      for (std::size_t k = 0; k < specs[i].sets.size(); ++k)
+        s.label += (k == 0 ? "  " : ", ") + specs[i].sets[k];
+    }
+    const RunResult r = simulate(m, m.output_interval, [&](const Sample& smp) {
+      s.x.push_back(smp.t);
+      s.y.push_back(1e3 * (*smp.q)[m.dofs - 2]);
+    });
+    if (!r.ok) return fail(cmd, m.name + ": numerical failure: " + r.failure + " (no plot written)", numerical_failure);
+    series.push_back(std::move(s));
+  }
+  po.title = !a.title.empty() ? a.title : !models[0].description.empty() ? models[0].description : models[0].name;
+  try {
+    Image img;
+    render_plot(series, po, img);
+    write_png(a.png, img);
+  } catch (const RenderError& e) {
+    return fail(cmd, e.what(), io_error);
+  }
+  return ok;
+}
+
+}  // namespace
+
+void register_render_commands(CLI::App& app, int& exit_code) {
+  auto r = std::make_shared<RenderArgs>();
+  CLI::App* rc = app.add_subcommand("render", "render a case's animation to MP4 and/or PNG frames (headless)");
+  rc->add_option("case", r->case_path, "case file (JSON)")->required();
+  rc->add_option("--mp4", r->mp4, "H.264 MP4 output file");
+  rc->add_option("--png-dir", r->png_dir, "directory for PNG frames frame_000000.png ...");
+  rc->add_option("--fps", r->fps, "frames per second (frame spacing 1/fps of simulated time)")->capture_default_str();
+  rc->add_option("--size", r->size, "frame size WxH")->capture_default_str();
+  rc->add_option("--magnify", r->magnify, "deflection magnification (default: automatic)");
+  rc->add_flag("--no-overlay", r->no_overlay, "scene only, no text panel");
+  rc->add_flag("--no-trace", r->no_trace, "no tip path");
+  rc->add_option("--preset", r->preset, "x264 preset")->capture_default_str();
+  rc->add_option("--crf", r->crf, "x264 quality, 0-51 (lower is better)")->capture_default_str()->check(CLI::Range(0, 51));
+  rc->add_option("--set", r->sets, "override a scalar key: --set beam.elements=16");
+  rc->add_flag("-q,--quiet", r->quiet, "no progress or summary on stderr");
+  rc->callback([r, &exit_code] { exit_code = cmd_render(*r); });
+
+  auto s = std::make_shared<SheetArgs>();
+  CLI::App* sc = app.add_subcommand("contact-sheet", "a grid of frames of one run in one PNG");
+  sc->add_option("case", s->case_path, "case file (JSON)")->required();
+  sc->add_option("--png", s->png, "output PNG")->required();
+  sc->add_option("--frames", s->frames, "number of tiles")->capture_default_str();
+  sc->add_option("--columns", s->columns, "tiles per row")->capture_default_str();
+  sc->add_option("--tile", s->tile, "tile size WxH")->capture_default_str();
+  sc->add_option("--magnify", s->magnify, "deflection magnification (default: automatic)");
+  sc->add_option("--set", s->sets, "override a scalar key");
+  sc->callback([s, &exit_code] { exit_code = cmd_sheet(*s); });
+
+  auto p = std::make_shared<PlotArgs>();
+  CLI::App* pc = app.add_subcommand(
+      "plot", "tip deflection [mm] against time for one or more cases, as PNG.\n"
+              "Series: CASE [--set K=V]... [--label TEXT] ...; a --set before the first CASE applies to all.");
+  pc->add_option("--png", p->png, "output PNG")->required();
+  pc->add_option("--size", p->size, "image size WxH")->capture_default_str();
+  pc->add_option("--title", p->title, "title (default: the first case's description)");
+  pc->allow_extras();  // the series list, parsed in order by parse_series
+  pc->callback([p, pc, &exit_code] { exit_code = cmd_plot(*p, pc->remaining()); });
+}
+
+}  // namespace slidelink::app

@@ -1,0 +1,22 @@
+# render: offscreen scene, overlay, PNG/MP4 writers, plots. Depends on core only
+# (core never depends on it). Debian packages: libosmesa6-dev libimgui-dev
+# libstb-dev libavcodec-dev libavformat-dev libswscale-dev libavutil-dev
+# libpng-dev fonts-dejavu-core.
+find_package(PkgConfig REQUIRED)
+find_package(Threads REQUIRED)
+find_package(PNG REQUIRED)
+# OSMesa only: linking libGL as well sends GL calls to the wrong library.
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+# Debian's libimgui.a (1.86); its imgui.pc pulls libstb for stb_truetype.
+pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
+pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
+
+add_library(slidelink_render STATIC
+  image.cpp temp_path.cpp canvas.cpp png_io.cpp png_sequence.cpp mp4_sink.cpp yuv.cpp
+  run_record.cpp scene.cpp animation.cpp plot.cpp contact_sheet.cpp)
+target_include_directories(slidelink_render PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_definitions(slidelink_render PRIVATE
+  SLIDELINK_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
+target_link_libraries(slidelink_render
+  PUBLIC slidelink_core
+  PRIVATE PkgConfig::OSMESA PkgConfig::IMGUI PkgConfig::LIBAV PNG::PNG Threads::Threads)

@@ -1,0 +1,133 @@
+#include "render/animation.hpp"
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <deque>
+#include <exception>
+#include <mutex>
+#include <thread>
+
+namespace slidelink::render {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// Hands filled images to the writer thread and empty ones back: a fixed
+// pool, so no frame buffer is allocated per frame.
+class FrameQueue {
+ public:
+  explicit FrameQueue(int buffers) : pool_(static_cast<std::size_t>(buffers)) {
+    for (auto& img : pool_) free_.push_back(&img);
+  }
+  Image* take_free() {
+    std::unique_lock lk(mu_);
+    cv_.wait(lk, [&] { return !free_.empty() || failed_; });
+    if (failed_) return nullptr;
+    Image* p = free_.front();
+    free_.pop_front();
+    return p;
+  }
+  void push_full(Image* p) {
+    { std::lock_guard lk(mu_); full_.push_back(p); }
+    cv_.notify_all();
+  }
+  Image* take_full() {  // nullptr: no more frames
+    std::unique_lock lk(mu_);
+    cv_.wait(lk, [&] { return !full_.empty() || done_ || failed_; });
+    if (failed_ || full_.empty()) return nullptr;
+    Image* p = full_.front();
+    full_.pop_front();
+    return p;
+  }
+  void give_back(Image* p) {
+    { std::lock_guard lk(mu_); free_.push_back(p); }
+    cv_.notify_all();
+  }
+  void close() {
+    { std::lock_guard lk(mu_); done_ = true; }
+    cv_.notify_all();
+  }
+  void fail() {
+    { std::lock_guard lk(mu_); failed_ = true; }
+    cv_.notify_all();
+  }
+
+ private:
+  std::vector<Image> pool_;  // the frame buffers
+  std::deque<Image*> free_, full_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  bool done_ = false, failed_ = false;
+};
+
+}  // namespace
+
+AnimationStats render_animation(const RunRecord& run, const AnimationOptions& opt, FrameSink& sink) {
+  AnimationStats st;
+  const auto t_start = Clock::now();
+  Canvas canvas(opt.width, opt.height, font_px_for(opt.height));
+  SceneRenderer scene(run, opt.width, opt.height, opt.scene);
+  st.magnify = scene.magnify();
+  sink.open(opt.width, opt.height, opt.fps);
+
+  FrameQueue q(3);
+  std::exception_ptr writer_error;
+  double write_ms = 0.0;
+  std::thread writer([&] {
+    try {
+      while (Image* img = q.take_full()) {
+        const auto t0 = Clock::now();
+        sink.write(*img);
+        write_ms += ms_since(t0);
+        q.give_back(img);
+      }
+    } catch (...) {
+      writer_error = std::current_exception();
+      q.fail();
+    }
+  });
+
+  const long n = static_cast<long>(scene.frames());
+  double render_ms = 0.0;
+  auto last_report = Clock::now();
+  std::exception_ptr render_error;
+  try {
+    for (long k = 0; k < n; ++k) {
+      Image* img = q.take_free();
+      if (!img) break;  // the writer failed
+      const auto t0 = Clock::now();
+      scene.draw(canvas, static_cast<std::size_t>(k), *img);
+      render_ms += ms_since(t0);
+      q.push_full(img);
+      if (opt.progress && (ms_since(last_report) > 250.0 || k + 1 == n)) {
+        last_report = Clock::now();
+        const double el = ms_since(t_start) / 1e3;
+        const double fps = (k + 1) / std::max(el, 1e-9);
+        std::fprintf(stderr, "\rrender: frame %ld/%ld  %.1f fps  ETA %.1f s   ", k + 1, n, fps,
+                     (n - k - 1) / std::max(fps, 1e-9));
+        std::fflush(stderr);
+      }
+    }
+  } catch (...) {
+    render_error = std::current_exception();
+    q.fail();
+  }
+  q.close();
+  writer.join();
+  if (opt.progress) std::fputc('\n', stderr);
+  if (render_error) std::rethrow_exception(render_error);
+  if (writer_error) std::rethrow_exception(writer_error);
+  sink.finish();
+  st.frames = n;
+  st.wall_ms = ms_since(t_start) / std::max(1L, n);
+  st.render_ms = render_ms / std::max(1L, n);
+  st.write_ms = write_ms / std::max(1L, n);
+  return st;
+}
+
+}  // namespace slidelink::render

@@ -1,0 +1,55 @@
+#pragma once
+// Offscreen drawing surface: an OSMesa GL context (software, no display, no
+// GPU) plus a Dear ImGui context without a platform backend. Everything -
+// scene, overlay, plots - is built as ImGui draw lists (whose lines and fills
+// are anti-aliased by a one-pixel feathered fringe, so no MSAA is needed) and
+// rasterised by GL through a small renderer of ImDrawData of our own
+// (Debian's ImGui OpenGL3 backend loads libGL and fails on OSMesa).
+//
+// Only this class and canvas.cpp know about GL or OSMesa.
+
+#include <memory>
+#include <string>
+
+#include "render/image.hpp"
+
+struct ImDrawList;
+struct ImFont;
+
+namespace slidelink::render {
+
+// First existing file of $SLIDELINK_FONT, the project's assets/ and Debian's
+// fonts-dejavu-core; throws RenderError naming every place tried.
+std::string find_font();
+
+class Canvas {
+ public:
+  // font_px: height of the body font in pixels (a title font is 1.35x).
+  Canvas(int width, int height, float font_px);
+  ~Canvas();
+  Canvas(const Canvas&) = delete;
+  Canvas& operator=(const Canvas&) = delete;
+
+  int width() const;
+  int height() const;
+  float font_px() const;
+  ImFont* body_font() const;
+  ImFont* title_font() const;
+
+  // Starts a frame (makes this canvas' GL and ImGui contexts current) and
+  // clears to `background`. Draw the scene into the returned list (under any
+  // ImGui window), call ImGui:: window functions for overlays, then end().
+  // `panel` (x0, y0, x1, y1 in px, may be empty) is pre-filled with
+  // `panel_colour` by a scissored clear: a large opaque rectangle through the
+  // blended, textured ImGui path costs llvmpipe ~2 ms per frame.
+  ImDrawList* begin(Rgba background, const float* panel = nullptr, Rgba panel_colour = {});
+  // Rasterises the frame and copies it into `out` (resized if needed). Alpha
+  // is not meaningful (the writers use RGB only).
+  void end(Image& out);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace slidelink::render

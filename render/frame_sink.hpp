@@ -1,0 +1,83 @@
+#pragma once
+// Where rendered frames go. The renderer only knows this interface, so the
+// encoders (libpng, libav*) stay behind it.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "render/image.hpp"
+
+namespace slidelink::render {
+
+class FrameSink {
+ public:
+  virtual ~FrameSink() = default;  // without finish(): any partial output is removed
+  // Called once before the first frame.
+  virtual void open(int width, int height, int fps) = 0;
+  virtual void write(const Image& frame) = 0;
+  // Flushes and makes the output appear under its final name.
+  virtual void finish() = 0;
+};
+
+// Discards frames (benchmarks, dry runs).
+class NullSink final : public FrameSink {
+ public:
+  void open(int, int, int) override {}
+  void write(const Image&) override { ++frames_; }
+  void finish() override {}
+  long frames() const { return frames_; }
+
+ private:
+  long frames_ = 0;
+};
+
+// DIR/frame_000000.png ...; each file appears complete (temp + rename). The
+// directory is created if missing. On failure the frames written so far are
+// removed.
+class PngSequenceSink final : public FrameSink {
+ public:
+  explicit PngSequenceSink(std::string dir);
+  ~PngSequenceSink() override;
+  void open(int width, int height, int fps) override;
+  void write(const Image& frame) override;
+  void finish() override;
+  static std::string frame_name(long index);  // "frame_000042.png"
+
+ private:
+  std::string dir_;
+  long next_ = 0;
+  bool finished_ = false;
+};
+
+// Sends every frame to all of its sinks (MP4 and PNG frames in one run).
+class TeeSink final : public FrameSink {
+ public:
+  void add(std::unique_ptr<FrameSink> s) { sinks_.push_back(std::move(s)); }
+  bool empty() const { return sinks_.empty(); }
+  void open(int w, int h, int fps) override {
+    for (auto& s : sinks_) s->open(w, h, fps);
+  }
+  void write(const Image& f) override {
+    for (auto& s : sinks_) s->write(f);
+  }
+  void finish() override {
+    for (auto& s : sinks_) s->finish();
+  }
+
+ private:
+  std::vector<std::unique_ptr<FrameSink>> sinks_;
+};
+
+struct Mp4Options {
+  std::string preset = "veryfast";  // x264 speed preset
+  int crf = 20;                     // x264 constant rate factor (lower = better)
+  int threads = 0;                  // x264 threads, 0 = automatic
+};
+
+// H.264 (libx264) in MP4 through libavformat: yuv420p, BT.709 limited range
+// tagged to match the RGB->YUV conversion, packet durations set, +faststart.
+// Throws RenderError at construction when libx264 is not available.
+std::unique_ptr<FrameSink> make_mp4_sink(const std::string& path, const Mp4Options& opt = {});
+
+}  // namespace slidelink::render

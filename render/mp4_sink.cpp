@@ -1,0 +1,159 @@
+// H.264/MP4 writer through libavcodec + libavformat.
+#include <cstdio>
+#include <memory>
+
+extern "C" {
+#include <libavcodec/avcodec.h>
+#include <libavformat/avformat.h>
+#include <libavutil/imgutils.h>
+#include <libavutil/opt.h>
+}
+
+#include "render/frame_sink.hpp"
+#include "render/temp_path.hpp"
+#include "render/yuv.hpp"
+
+namespace slidelink::render {
+
+namespace {
+
+std::string av_error(int code) {
+  char buf[AV_ERROR_MAX_STRING_SIZE] = {};
+  av_strerror(code, buf, sizeof buf);
+  return buf;
+}
+
+class Mp4Sink final : public FrameSink {
+ public:
+  Mp4Sink(const std::string& path, const Mp4Options& opt) : tmp_(path, ".mp4"), opt_(opt) {
+    av_log_set_level(AV_LOG_ERROR);  // libx264/mp4 chatter is not for our users
+    codec_ = avcodec_find_encoder_by_name("libx264");
+    if (!codec_)
+      throw RenderError("MP4: the H.264 encoder libx264 is not available in this libavcodec "
+                        "(Debian: install libavcodec59 built with libx264)");
+  }
+
+  ~Mp4Sink() override { release(); }
+
+  void open(int width, int height, int fps) override {
+    if (width % 2 || height % 2)
+      throw RenderError("MP4: size " + std::to_string(width) + "x" + std::to_string(height) +
+                        " must be even in both directions (yuv420p)");
+    if (fps <= 0) throw RenderError("MP4: fps must be positive");
+    width_ = width, height_ = height;
+    check(avformat_alloc_output_context2(&fmt_, nullptr, "mp4", tmp_.temp().c_str()), "output context");
+    enc_ = avcodec_alloc_context3(codec_);
+    if (!enc_) throw RenderError("MP4: out of memory");
+    enc_->width = width;
+    enc_->height = height;
+    enc_->time_base = AVRational{1, fps};
+    enc_->framerate = AVRational{fps, 1};
+    enc_->pix_fmt = AV_PIX_FMT_YUV420P;
+    enc_->gop_size = 2 * fps;
+    enc_->thread_count = opt_.threads;
+    // Tags that match the conversion below: BT.709 matrix, limited range.
+    enc_->color_range = AVCOL_RANGE_MPEG;
+    enc_->colorspace = AVCOL_SPC_BT709;
+    enc_->color_primaries = AVCOL_PRI_BT709;
+    enc_->color_trc = AVCOL_TRC_BT709;
+    if (fmt_->oformat->flags & AVFMT_GLOBALHEADER) enc_->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
+    av_opt_set(enc_->priv_data, "preset", opt_.preset.c_str(), 0);
+    av_opt_set_int(enc_->priv_data, "crf", opt_.crf, 0);
+    check(avcodec_open2(enc_, codec_, nullptr), "opening libx264");
+
+    st_ = avformat_new_stream(fmt_, nullptr);
+    if (!st_) throw RenderError("MP4: cannot add a stream");
+    st_->time_base = enc_->time_base;
+    st_->avg_frame_rate = enc_->framerate;
+    check(avcodec_parameters_from_context(st_->codecpar, enc_), "stream parameters");
+
+    check(avio_open(&fmt_->pb, tmp_.temp().c_str(), AVIO_FLAG_WRITE), "creating " + tmp_.final_path());
+    AVDictionary* mux_opts = nullptr;
+    av_dict_set(&mux_opts, "movflags", "+faststart", 0);
+    const int rc = avformat_write_header(fmt_, &mux_opts);
+    av_dict_free(&mux_opts);
+    check(rc, "writing header");
+
+    frame_ = av_frame_alloc();
+    pkt_ = av_packet_alloc();
+    if (!frame_ || !pkt_) throw RenderError("MP4: out of memory");
+    frame_->format = AV_PIX_FMT_YUV420P;
+    frame_->width = width;
+    frame_->height = height;
+    frame_->color_range = AVCOL_RANGE_MPEG;
+    frame_->colorspace = AVCOL_SPC_BT709;
+    frame_->color_primaries = AVCOL_PRI_BT709;
+    frame_->color_trc = AVCOL_TRC_BT709;
+    check(av_frame_get_buffer(frame_, 0), "frame buffer");
+
+  }
+
+  void write(const Image& img) override {
+    if (!fmt_) throw RenderError("MP4: write before open");
+    if (img.width != width_ || img.height != height_) throw RenderError("MP4: frame size changed");
+    check(av_frame_make_writable(frame_), "frame buffer");
+    rgba_to_yuv420p_bt709(img.rgba.data(), img.width, img.height, frame_->data[0], frame_->linesize[0],
+                          frame_->data[1], frame_->linesize[1], frame_->data[2], frame_->linesize[2]);
+    frame_->pts = next_pts_++;
+    check(avcodec_send_frame(enc_, frame_), "encoding");
+    drain();
+  }
+
+  void finish() override {
+    if (!fmt_) throw RenderError("MP4: finish before open");
+    check(avcodec_send_frame(enc_, nullptr), "flushing encoder");
+    drain();
+    check(av_write_trailer(fmt_), "writing trailer");
+    check(avio_closep(&fmt_->pb), "closing " + tmp_.final_path());
+    release();
+    tmp_.commit();
+  }
+
+ private:
+  void check(int rc, const std::string& what) {
+    if (rc < 0) throw RenderError("MP4 " + tmp_.final_path() + ": " + what + ": " + av_error(rc));
+  }
+
+  void drain() {
+    for (;;) {
+      const int rc = avcodec_receive_packet(enc_, pkt_);
+      if (rc == AVERROR(EAGAIN) || rc == AVERROR_EOF) return;
+      check(rc, "encoding");
+      if (pkt_->duration <= 0) pkt_->duration = 1;  // one frame, in the codec's time base
+      av_packet_rescale_ts(pkt_, enc_->time_base, st_->time_base);
+      pkt_->stream_index = st_->index;
+      const int wr = av_interleaved_write_frame(fmt_, pkt_);  // takes the packet's reference
+      check(wr, "writing packet");
+    }
+  }
+
+  void release() {
+    av_frame_free(&frame_);
+    av_packet_free(&pkt_);
+    avcodec_free_context(&enc_);
+    if (fmt_) {
+      if (fmt_->pb) avio_closep(&fmt_->pb);
+      avformat_free_context(fmt_);
+      fmt_ = nullptr;
+    }
+  }
+
+  TempPath tmp_;  // first member: the temporary is removed after the file is closed
+  Mp4Options opt_;
+  const AVCodec* codec_ = nullptr;
+  AVFormatContext* fmt_ = nullptr;
+  AVCodecContext* enc_ = nullptr;
+  AVStream* st_ = nullptr;
+  AVFrame* frame_ = nullptr;
+  AVPacket* pkt_ = nullptr;
+  int width_ = 0, height_ = 0;
+  std::int64_t next_pts_ = 0;  // frame index, in 1/fps
+};
+
+}  // namespace
+
+std::unique_ptr<FrameSink> make_mp4_sink(const std::string& path, const Mp4Options& opt) {
+  return std::make_unique<Mp4Sink>(path, opt);
+}
+
+}  // namespace slidelink::render

@@ -1,0 +1,18 @@
+#pragma once
+// PNG files through libpng. Writing uses the fast settings (zlib level 1, no
+// row filter: ~7 ms per 720p frame against 33-41 ms at libpng's defaults).
+
+#include <string>
+
+#include "render/image.hpp"
+
+namespace slidelink::render {
+
+// Writes `img` as 8-bit RGB (alpha is always opaque here) to a temporary name
+// and renames it to `path`; on any failure no file is left and RenderError is thrown.
+void write_png(const std::string& path, const Image& img);
+
+// Reads any 8-bit PNG into RGBA. Throws RenderError.
+Image read_png(const std::string& path);
+
+}  // namespace slidelink::render

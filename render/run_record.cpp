@@ -1,0 +1,22 @@
+#include "render/run_record.hpp"
+
+#include <cmath>
+
+#include "core/simulate.hpp"
+
+namespace slidelink::render {
+
+RunRecord record_run(const Model& m, double interval) {
+  RunRecord r;
+  r.model = m;
+  r.interval = interval;
+  r.frames.reserve(static_cast<std::size_t>(std::floor(m.duration / interval)) + 2);
+  const RunResult res = simulate(m, interval, [&](const Sample& s) {
+    r.frames.push_back(FrameState{s.t, *s.kin, *s.mesh, *s.q});
+  });
+  r.ok = res.ok;
+  r.failure = res.failure;
+  return r;
+}
+
+}  // namespace slidelink::render

@@ -1,0 +1,11 @@
+# Headless render tests (OSMesa, libpng, libav*), small images.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TEST_LIBAV REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil)
+add_executable(test_render main.cpp helpers.cpp test_scene.cpp test_writers.cpp test_plot.cpp)
+target_link_libraries(test_render PRIVATE slidelink_render doctest::doctest PkgConfig::TEST_LIBAV)
+# One ctest entry per suite so ctest -j spreads them.
+foreach(suite scene overlay writers mp4 plot)
+  add_test(NAME render.${suite} COMMAND test_render --test-suite=${suite})
+  set_tests_properties(render.${suite} PROPERTIES TIMEOUT 120
+    ENVIRONMENT "TMPDIR=${CMAKE_CURRENT_BINARY_DIR};LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0")
+endforeach()

@@ -1,0 +1,227 @@
+// PNG and MP4 writers: round trips, decoding back, nothing left on failure.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <fstream>
+#include <random>
+
+extern "C" {
+#include <libavcodec/avcodec.h>
+#include <libavformat/avformat.h>
+}
+
+#include "helpers.hpp"
+#include "render/animation.hpp"
+#include "render/frame_sink.hpp"
+#include "render/png_io.hpp"
+
+using namespace slidelink;
+using namespace slidelink::render;
+using namespace slidelink::render::test;
+
+namespace {
+
+Image flat(int w, int h, Rgba c) {
+  Image img(w, h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) img.set(x, y, c);
+  return img;
+}
+
+struct VideoInfo {
+  int width = 0, height = 0;
+  long frames = 0;          // decoded frames
+  double duration = 0;      // stream duration [s]
+  double fps = 0;           // avg_frame_rate
+  std::string codec;
+  int colorspace = -1, color_range = -1;
+  double first_mean_y = 0;  // mean luma of the first decoded frame [0, 255]
+  double first_mean_u = 0, first_mean_v = 0;  // mean chroma of the first frame [0, 255]
+};
+
+// Decodes every frame back through libavformat + libavcodec.
+VideoInfo probe(const std::string& path) {
+  VideoInfo v;
+  AVFormatContext* fmt = nullptr;
+  REQUIRE(avformat_open_input(&fmt, path.c_str(), nullptr, nullptr) == 0);
+  REQUIRE(avformat_find_stream_info(fmt, nullptr) >= 0);
+  const int si = av_find_best_stream(fmt, AVMEDIA_TYPE_VIDEO, -1, -1, nullptr, 0);
+  REQUIRE(si >= 0);
+  AVStream* st = fmt->streams[si];
+  v.duration = st->duration * av_q2d(st->time_base);
+  v.fps = av_q2d(st->avg_frame_rate);
+  const AVCodec* dec = avcodec_find_decoder(st->codecpar->codec_id);
+  REQUIRE(dec);
+  v.codec = dec->name;
+  AVCodecContext* ctx = avcodec_alloc_context3(dec);
+  avcodec_parameters_to_context(ctx, st->codecpar);
+  REQUIRE(avcodec_open2(ctx, dec, nullptr) == 0);
+  AVPacket* pkt = av_packet_alloc();
+  AVFrame* fr = av_frame_alloc();
+  auto receive = [&] {
+    while (avcodec_receive_frame(ctx, fr) == 0) {
+      if (v.frames == 0) {
+        v.width = fr->width, v.height = fr->height;
+        v.colorspace = fr->colorspace, v.color_range = fr->color_range;
+        double sum = 0;
+        for (int y = 0; y < fr->height; ++y)
+          for (int x = 0; x < fr->width; ++x) sum += fr->data[0][y * fr->linesize[0] + x];
+        v.first_mean_y = sum / (fr->width * fr->height);
+        double su = 0, sv = 0;
+        for (int y = 0; y < fr->height / 2; ++y)
+          for (int x = 0; x < fr->width / 2; ++x)
+            su += fr->data[1][y * fr->linesize[1] + x], sv += fr->data[2][y * fr->linesize[2] + x];
+        v.first_mean_u = su / (fr->width * fr->height / 4), v.first_mean_v = sv / (fr->width * fr->height / 4);
+      }
+      ++v.frames;
+    }
+  };
+  while (av_read_frame(fmt, pkt) >= 0) {
+    if (pkt->stream_index == si) avcodec_send_packet(ctx, pkt);
+    av_packet_unref(pkt);
+    receive();
+  }
+  avcodec_send_packet(ctx, nullptr);
+  receive();
+  av_frame_free(&fr);
+  av_packet_free(&pkt);
+  avcodec_free_context(&ctx);
+  avformat_close_input(&fmt);
+  return v;
+}
+
+// Throws on the n-th frame: a render that fails half way.
+class FailingSink final : public FrameSink {
+ public:
+  FailingSink(std::unique_ptr<FrameSink> inner, int fail_at) : inner_(std::move(inner)), fail_at_(fail_at) {}
+  void open(int w, int h, int fps) override { inner_->open(w, h, fps); }
+  void write(const Image& f) override {
+    if (n_++ == fail_at_) throw RenderError("disk full (simulated)");
+    inner_->write(f);
+  }
+  void finish() override { inner_->finish(); }
+
+ private:
+  std::unique_ptr<FrameSink> inner_;
+  int fail_at_, n_ = 0;
+};
+
+}  // namespace
+
+TEST_SUITE("writers") {
+  TEST_CASE("PNG round-trips exactly") {
+    TempDir dir("png");
+    Image img(37, 21);
+    std::mt19937 rng(7);
+    for (std::size_t i = 0; i < img.rgba.size(); ++i) img.rgba[i] = i % 4 == 3 ? 255 : rng() & 0xff;
+    const std::string path = (dir.path / "a.png").string();
+    write_png(path, img);
+    const Image back = read_png(path);
+    REQUIRE(back.width == 37);
+    REQUIRE(back.height == 21);
+    CHECK(back.rgba == img.rgba);  // lossless, alpha opaque
+    CHECK(dir.entries() == 1);     // no temporary left beside it
+  }
+
+  TEST_CASE("a PNG that cannot be written leaves no file") {
+    TempDir dir("pngfail");
+    const std::string path = (dir.path / "missing_dir" / "a.png").string();
+    CHECK_THROWS_AS(write_png(path, flat(8, 8, {1, 2, 3, 255})), RenderError);
+    CHECK(!std::filesystem::exists(path));
+    CHECK(dir.entries() == 0);
+  }
+
+  TEST_CASE("PNG frame sequence: numbered files, removed when the render fails") {
+    TempDir dir("seq");
+    {
+      PngSequenceSink sink((dir.path / "ok").string());
+      sink.open(16, 8, 30);
+      for (int k = 0; k < 3; ++k) sink.write(flat(16, 8, {static_cast<std::uint8_t>(80 * k), 0, 0, 255}));
+      sink.finish();
+    }
+    CHECK(std::filesystem::exists(dir.path / "ok" / "frame_000002.png"));
+    CHECK(read_png((dir.path / "ok" / "frame_000002.png").string()).at(3, 3).r == 160);
+    {
+      PngSequenceSink sink((dir.path / "bad").string());
+      sink.open(16, 8, 30);
+      sink.write(flat(16, 8, {}));
+      // destroyed without finish(): a failed render
+    }
+    CHECK(std::filesystem::is_empty(dir.path / "bad"));
+  }
+}
+
+TEST_SUITE("mp4") {
+  TEST_CASE("an MP4 decodes back with the right frame count, size, duration and colour tags") {
+    TempDir dir("mp4");
+    const std::string path = (dir.path / "v.mp4").string();
+    const int W = 160, H = 96, fps = 30, N = 15;
+    {
+      auto sink = make_mp4_sink(path);
+      sink->open(W, H, fps);
+      for (int k = 0; k < N; ++k) sink->write(flat(W, H, {200, 50, 50, 255}));
+      CHECK(!std::filesystem::exists(path));  // not before finish()
+      sink->finish();
+    }
+    REQUIRE(std::filesystem::exists(path));
+    CHECK(dir.entries() == 1);
+    const VideoInfo v = probe(path);
+    CHECK(v.codec == "h264");
+    CHECK(v.frames == N);
+    CHECK(v.width == W);
+    CHECK(v.height == H);
+    CHECK(v.fps == doctest::Approx(fps));
+    CHECK(v.duration == doctest::Approx(static_cast<double>(N) / fps).epsilon(1e-3));
+    CHECK(v.colorspace == AVCOL_SPC_BT709);
+    CHECK(v.color_range == AVCOL_RANGE_MPEG);
+    // BT.709 limited range: Y = 16 + 219 (0.2126 R + 0.7152 G + 0.0722 B) / 255 = 86.3.
+    CHECK(v.first_mean_y == doctest::Approx(86.3).epsilon(0.03));
+    // Cb = 128 + 224/255 (B - Y') / 1.8556 = 112.9, Cr = 128 + 224/255 (R - Y') / 1.5748 = 193.9.
+    CHECK(v.first_mean_u == doctest::Approx(112.9).epsilon(0.03));
+    CHECK(v.first_mean_v == doctest::Approx(193.9).epsilon(0.03));
+  }
+
+  TEST_CASE("a failed render leaves no file") {
+    TempDir dir("mp4fail");
+    const std::string path = (dir.path / "v.mp4").string();
+    SUBCASE("sink destroyed before finish") {
+      auto sink = make_mp4_sink(path);
+      sink->open(64, 32, 30);
+      sink->write(flat(64, 32, {}));
+      sink.reset();
+    }
+    SUBCASE("odd size rejected") {
+      auto sink = make_mp4_sink(path);
+      CHECK_THROWS_AS(sink->open(65, 32, 30), RenderError);
+    }
+    SUBCASE("writer fails half way through a render") {
+      const Model m = fig04_model(0.5);
+      const RunRecord run = record_run(m, 0.05);
+      REQUIRE(run.ok);
+      FailingSink sink(make_mp4_sink(path), 4);
+      AnimationOptions opt;
+      opt.width = 128, opt.height = 72;
+      CHECK_THROWS_AS(render_animation(run, opt, sink), RenderError);
+    }
+    CHECK(!std::filesystem::exists(path));
+    CHECK(dir.entries() == 0);
+  }
+
+  TEST_CASE("render_animation writes one frame per record frame") {
+    TempDir dir("anim");
+    const Model m = fig04_model(0.5);
+    const RunRecord run = record_run(m, 1.0 / 20);
+    REQUIRE(run.ok);
+    REQUIRE(run.frames.size() == 11);
+    const std::string path = (dir.path / "a.mp4").string();
+    auto sink = make_mp4_sink(path);
+    AnimationOptions opt;
+    opt.width = 192, opt.height = 108, opt.fps = 20;
+    const AnimationStats st = render_animation(run, opt, *sink);
+    CHECK(st.frames == 11);
+    const VideoInfo v = probe(path);
+    CHECK(v.frames == 11);
+    CHECK(v.width == 192);
+    CHECK(v.duration == doctest::Approx(11.0 / 20).epsilon(1e-3));
+  }
+}
