@@ -2,18 +2,27 @@
 
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 
 namespace slidelink {
 
 std::unique_ptr<Integrator> make_generalized_alpha(const Model& m);
 std::unique_ptr<Integrator> make_dopri5(const Model& m);
 
+namespace {
+IntegratorFactory& factory_of(Method method) {
+  static IntegratorFactory table[4] = {make_generalized_alpha, make_dopri5, nullptr, nullptr};
+  return table[static_cast<int>(method)];
+}
+}  // namespace
+
+void register_integrator(Method method, IntegratorFactory factory) { factory_of(method) = factory; }
+bool has_integrator(Method method) { return factory_of(method) != nullptr; }
+
 std::unique_ptr<Integrator> make_integrator(const Model& m) {
-  switch (m.solver.method) {
-    case Method::generalized_alpha: return make_generalized_alpha(m);
-    case Method::dopri5: return make_dopri5(m);
-  }
-  return nullptr;
+  if (IntegratorFactory f = factory_of(m.solver.method)) return f(m);
+  throw std::runtime_error(std::string("solver.method ") + to_string(m.solver.method) +
+                           " is not available in this build");
 }
 
 std::string check_state(const Model& m, const State& s) {

@@ -37,7 +37,13 @@ class Integrator {
   }
 };
 
+// The integrator the model's solver.method names. Methods implemented outside
+// core (library baselines) register a factory first; an unregistered method
+// throws std::runtime_error.
 std::unique_ptr<Integrator> make_integrator(const Model& m);
+using IntegratorFactory = std::unique_ptr<Integrator> (*)(const Model&);
+void register_integrator(Method method, IntegratorFactory factory);
+bool has_integrator(Method method);
 
 // Checks a state after a step: NaN/Inf and blow-up (|w| beyond 10 L_t, far
 // outside linear beam theory). Empty string when healthy.

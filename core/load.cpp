@@ -1,5 +1,7 @@
 #include "core/load.hpp"
 
+#include "core/integrator.hpp"
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -280,8 +282,12 @@ Model model_from_json(const json& j, const std::string& default_name) {
     SolverDef& sv = m.solver;
     sv.method = s.choice<Method>("method",
                                  {{"generalized_alpha", Method::generalized_alpha},
-                                  {"dopri5", Method::dopri5}},
+                                  {"dopri5", Method::dopri5},
+                                  {"cvode_bdf", Method::cvode_bdf},
+                                  {"cvode_adams", Method::cvode_adams}},
                                  sv.method);
+    if (!has_integrator(sv.method))
+      throw LoadError(s.path("method"), std::string(to_string(sv.method)) + " is not available in this build");
     sv.dt = s.positive("dt", sv.dt);
     sv.rtol = s.positive("rtol", sv.rtol);
     sv.atol = s.positive("atol", sv.atol);

@@ -12,6 +12,8 @@ const char* to_string(Method m) {
   switch (m) {
     case Method::generalized_alpha: return "generalized_alpha";
     case Method::dopri5: return "dopri5";
+    case Method::cvode_bdf: return "cvode_bdf";
+    case Method::cvode_adams: return "cvode_adams";
   }
   return "?";
 }

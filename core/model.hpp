@@ -14,7 +14,8 @@
 namespace slidelink {
 
 enum class Formulation { paper, consistent };
-enum class Method { generalized_alpha, dopri5 };
+// cvode_* are provided by the optional sundials/ library (registered at start-up).
+enum class Method { generalized_alpha, dopri5, cvode_bdf, cvode_adams };
 
 const char* to_string(Formulation f);
 const char* to_string(Method m);
