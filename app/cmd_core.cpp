@@ -35,7 +35,7 @@ int run(const RunArgs& a) {
   const double ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   if (!r.ok) {
-    std::fprintf(stderr, "slidelink: numerical failure: %s (no CSV written)\n", r.failure.c_str());
+    std::fprintf(stderr, "slidelink: %s (no CSV written)\n", r.failure.c_str());
     return numerical_failure;
   }
   try {
@@ -44,6 +44,11 @@ int run(const RunArgs& a) {
     std::fprintf(stderr, "slidelink: error: %s\n", e.what());
     return io_error;
   }
+  if (r.buckling_ratio > 1.0)
+    std::fprintf(stderr,
+                 "slidelink: warning: axial compression reached %.3g x the buckling load at t = %.6g s "
+                 "(linear theory beyond its range)\n",
+                 r.buckling_ratio, r.buckling_t);
   if (!a.quiet && out != "-")
     std::fprintf(stderr,
                  "%s: %ld rows -> %s  (%s, %s, n=%d; %ld steps, %ld rejected, %.2f ms)\n",

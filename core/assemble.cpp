@@ -1,5 +1,7 @@
 #include "core/assemble.hpp"
 
+#include <algorithm>
+
 namespace slidelink {
 
 namespace {
@@ -85,6 +87,25 @@ void assemble_dkf(const Model& m, const Kinematics& k, const MeshStatus& s, Syst
   sys.D(is, iw) += -me * Sd;
   sys.K(is, is) += -me * Sd * Sd + me * (Se * w2 - Sdd - k.a_par) * (Se - m.hub.length);
   sys.f[is] += me * Se * Sd * w + me * Sd * k.v_perp;
+}
+
+AxialLoad exit_axial_load(const Model& m, const Kinematics& k) {
+  AxialLoad a;
+  const double w2 = k.theta_dot * k.theta_dot;
+  const bool paper = m.formulation == Formulation::paper;
+  const double A = k.L.qdd + k.a_par - (paper ? 0.0 : k.g_par);
+  const double L = k.L.q, Lh = m.hub.length, Se = Lh + L;
+  a.tip_part = m.beam.end_mass * (w2 * Se - A);
+  a.beam_part = m.beam.mass_per_length * (0.5 * w2 * (Se * Se - Lh * Lh) - A * L);
+  a.tension = a.tip_part + a.beam_part;
+  // Euler loads of a cantilever: tip force pi^2 EI / (4 L^2), uniformly
+  // distributed total 7.837 EI / L^2; Dunkerley combines the compressive parts.
+  const double EI_L2 = m.beam.EI / (L * L);
+  const double p_tip = 2.4674011002723395 * EI_L2, p_dist = 7.837 * EI_L2;
+  a.buckling_ratio = std::max(0.0, -a.tip_part) / p_tip + std::max(0.0, -a.beam_part) / p_dist;
+  const double compression = std::max(0.0, -a.tension);
+  a.critical = a.buckling_ratio > 0.0 ? compression / a.buckling_ratio : p_tip;
+  return a;
 }
 
 double elastic_energy(const Model& m, const MeshStatus& s, const Eigen::VectorXd& q,

@@ -32,6 +32,17 @@ void assemble_dkf(const Model& m, const Kinematics& k, const MeshStatus& s, Syst
 // Bending stiffness only (transition element included): statics, frequencies, energy.
 void assemble_bending(const Model& m, const MeshStatus& s, BandMatrix& K);
 
+// Axial force in the beam at the hub exit from the rigid motion (tension
+// positive) and an estimate of how close it is to buckling.
+struct AxialLoad {
+  double tension = 0.0;        // total axial force at the exit [N]
+  double tip_part = 0.0;       // carried from the end mass [N]
+  double beam_part = 0.0;      // from the beam's own distributed inertia [N]
+  double buckling_ratio = 0.0; // Dunkerley: compression / Euler load, summed over both parts (> 1: beyond buckling)
+  double critical = 0.0;       // compressive load at which the ratio reaches 1 for this load mix [N]
+};
+AxialLoad exit_axial_load(const Model& m, const Kinematics& k);
+
 // Elastic energy of the free part: 1/2 qd^T M qd + 1/2 q^T K_bending q. [J]
 double elastic_energy(const Model& m, const MeshStatus& s, const Eigen::VectorXd& q,
                       const Eigen::VectorXd& qd);

@@ -59,6 +59,15 @@ void BandMatrix::solve(double* x) const {
   }
 }
 
+void BandMatrix::assign_tail(const BandMatrix& src, int shift) {
+  reset(src.n_ - shift);
+  std::copy(src.data_.begin() + static_cast<long>(shift) * width,
+            src.data_.begin() + static_cast<long>(src.n_) * width, data_.begin());
+  // Entries that pointed into the dropped columns.
+  for (int i = 0; i < std::min(n_, p); ++i)
+    for (int j = i - p; j < 0; ++j) (*this)(i, j) = 0.0;
+}
+
 Eigen::MatrixXd BandMatrix::dense() const {
   Eigen::MatrixXd D = Eigen::MatrixXd::Zero(n_, n_);
   for (int i = 0; i < n_; ++i)

@@ -39,6 +39,9 @@ class BandMatrix {
   // x <- A^{-1} x after factor().
   void solve(double* x) const;
 
+  // This <- src without its first `shift` rows and columns (no allocation).
+  void assign_tail(const BandMatrix& src, int shift);
+
   Eigen::MatrixXd dense() const;  // tests and diagnostics only
 
  private:

@@ -9,7 +9,7 @@ namespace slidelink {
 
 const char* CsvTrace::header() {
   return "t,free_length,tip_deflection,transition_element,transition_free_length,theta1,theta2,"
-         "theta,hub_x,hub_y,tip_x,tip_y,tip_slope,elastic_energy\n";
+         "theta,hub_x,hub_y,tip_x,tip_y,tip_slope,elastic_energy,exit_axial_force\n";
 }
 
 CsvTrace::CsvTrace(const Model& m) : m_(m), text_(header()) {
@@ -23,12 +23,12 @@ void CsvTrace::add(const Sample& s) {
   const double L = k.L.q;
   const Eigen::Vector2d tip = k.o + (m_.hub.length + L) * k.e1 + w * k.e2;
   const int tr = s.mesh->transition;
-  char buf[512];
+  char buf[640];
   const int len = std::snprintf(
-      buf, sizeof buf, "%.10g,%.10g,%.10e,%d,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10e,%.10e\n",
+      buf, sizeof buf, "%.10g,%.10g,%.10e,%d,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10e,%.10e,%.10e\n",
       s.t, L, w, tr + 1, tr >= 0 ? s.mesh->transition_free : 0.0, k.theta1.q, k.theta2.q,
       k.theta, k.o.x(), k.o.y(), tip.x(), tip.y(), slope,
-      elastic_energy(m_, *s.mesh, q, *s.qd));
+      elastic_energy(m_, *s.mesh, q, *s.qd), exit_axial_load(m_, k).tension);
   text_.append(buf, static_cast<size_t>(len));
   ++rows_;
 }

@@ -39,7 +39,7 @@ class Dopri5 final : public Integrator {
     t_end_ = t_end;
     if (!dyn_.begin_segment(s.mesh)) return {false, "singular mass matrix"};
     N_ = dyn_.size();
-    const int off = s.mesh.dof_offset;
+    const int off = dyn_.offset();
     for (int i = 0; i < N_; ++i) y0_[i] = s.q[off + i], y0_[N_ + i] = s.qd[off + i];
     if (N_ > 0) {
       rhs(t_, y0_.data(), k_.col(0).data());  // FSAL restarts at an event
@@ -49,7 +49,7 @@ class Dopri5 final : public Integrator {
   }
 
   StepOutcome step(State& s) override {
-    const int off = s.mesh.dof_offset, n2 = 2 * N_;
+    const int off = dyn_.offset(), n2 = 2 * N_;
     if (N_ == 0) {
       t0_ = t_;
       h_last_ = t_end_ - t_;
@@ -114,6 +114,7 @@ class Dopri5 final : public Integrator {
         if (h >= h_ || h / fac < h_) h_ = h / fac;
         for (int i = 0; i < N_; ++i) s.q[off + i] = y0_[i], s.qd[off + i] = y0_[N_ + i];
         s.t = t_;
+        dyn_.reconstruct(s.t, s.q, s.qd);
         record_step(h);
         return {};
       }
@@ -122,15 +123,16 @@ class Dopri5 final : public Integrator {
     }
   }
 
-  void interpolate(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd) const override {
+  void interpolate(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd) override {
     q.setZero();
     qd.setZero();
-    const int off = dyn_.mesh().dof_offset;
+    const int off = dyn_.offset();
     const double th = h_last_ > 0.0 ? (t - t0_) / h_last_ : 1.0, th1 = 1.0 - th;
     for (int i = 0; i < 2 * N_; ++i) {
       const double y = rc_(i, 0) + th * (rc_(i, 1) + th1 * (rc_(i, 2) + th * (rc_(i, 3) + th1 * rc_(i, 4))));
       if (i < N_) q[off + i] = y; else qd[off + i - N_] = y;
     }
+    dyn_.reconstruct(t, q, qd);
   }
 
  private:

@@ -24,7 +24,7 @@ class GeneralizedAlpha final : public Integrator {
   StepOutcome begin_segment(const State& s, double t_end) override {
     t_end_ = t_end;
     if (!dyn_.begin_segment(s.mesh)) return {false, "singular mass matrix"};
-    const int N = dyn_.size(), off = s.mesh.dof_offset;
+    const int N = dyn_.size(), off = dyn_.offset();
     // Equal steps that land exactly on the segment end.
     const double span = t_end - s.t;
     const long steps = std::max(1L, static_cast<long>(std::ceil(span / m_.solver.dt - 1e-9)));
@@ -40,7 +40,7 @@ class GeneralizedAlpha final : public Integrator {
   }
 
   StepOutcome step(State& s) override {
-    const int N = dyn_.size(), off = s.mesh.dof_offset;
+    const int N = dyn_.size(), off = dyn_.offset();
     double h = std::min(h_, t_end_ - s.t);
     if (t_end_ - (s.t + h) < 1e-9 * h) h = t_end_ - s.t;  // land exactly
     t0_ = s.t;
@@ -80,13 +80,14 @@ class GeneralizedAlpha final : public Integrator {
       }
     }
     s.t = (h == t_end_ - t0_) ? t_end_ : t0_ + h;
+    dyn_.reconstruct(s.t, s.q, s.qd);
     record_step(h);
     return {};
   }
 
-  void interpolate(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd) const override {
+  void interpolate(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd) override {
     // Cubic Hermite on (q, v) for q and on (v, a) for v: third order, above the method's second.
-    const int N = dyn_.size(), off = dyn_.mesh().dof_offset;
+    const int N = dyn_.size(), off = dyn_.offset();
     q.setZero();
     qd.setZero();
     const double h = h_last_, th = h > 0.0 ? (t - t0_) / h : 1.0;
@@ -96,6 +97,7 @@ class GeneralizedAlpha final : public Integrator {
       q[off + i] = h00 * q0_[i] + h10 * h * v0_[i] + h01 * q1_[i] + h11 * h * v1_[i];
       qd[off + i] = h00 * v0_[i] + h10 * h * a0_[i] + h01 * v1_[i] + h11 * h * a_[i];
     }
+    dyn_.reconstruct(t, q, qd);
   }
 
  private:

@@ -1,5 +1,6 @@
 #include "core/integrator.hpp"
 
+#include <Eigen/LU>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -26,7 +27,7 @@ std::unique_ptr<Integrator> make_integrator(const Model& m) {
 }
 
 std::string check_state(const Model& m, const State& s) {
-  const double limit = 10.0 * m.beam.length;
+  const double limit = m.beam.length;  // far outside small-deflection theory
   for (int i = 0; i < s.q.size(); ++i) {
     if (!std::isfinite(s.q[i]) || !std::isfinite(s.qd[i])) {
       char buf[96];
@@ -35,7 +36,7 @@ std::string check_state(const Model& m, const State& s) {
     }
     if (i % 2 == 0 && std::abs(s.q[i]) > limit) {
       char buf[128];
-      std::snprintf(buf, sizeof buf, "blow-up: deflection %.3g m at node %d exceeds 10 L_t", s.q[i],
+      std::snprintf(buf, sizeof buf, "blow-up: deflection %.3g m at node %d exceeds the beam length", s.q[i],
                     i / 2);
       return buf;
     }
@@ -45,19 +46,65 @@ std::string check_state(const Model& m, const State& s) {
 
 bool Dynamics::begin_segment(const MeshStatus& s) {
   mesh_ = s;
-  assemble_mass(m_, s, sys_.M);
-  Mf_ = sys_.M;  // same capacity: no allocation
+  cond_ = (s.quasi_static && s.active_dofs >= 4) ? 2 : 0;
+  assemble_mass(m_, s, full_.M);
+  // A quasi-static node is massless: its rows and columns of M go.
+  if (cond_) red_.M.assign_tail(full_.M, cond_);
+  Mf_ = cond_ ? red_.M : full_.M;  // same capacity: no allocation
   return Mf_.factor();
 }
 
-void Dynamics::residual(const double* q, const double* v, double* r) const {
+void Dynamics::assemble_at(double t) {
+  kin_ = arm_kinematics(m_, t);
+  update_free_length(m_, mesh_, kin_.L.q);
+  assemble_dkf(m_, kin_, mesh_, full_);
+  if (cond_) condense();
+}
+
+void Dynamics::condense() {
+  // Node o (DOFs 0, 1) couples only to node b (DOFs 2, 3):
+  //   K_oo q_o + K_ob q_b = f_o  =>  q_o = y - X q_b, X = K_oo^-1 K_ob, y = K_oo^-1 f_o,
+  // and node b's rows get K_bb - K_bo X and f_b - K_bo y.
+  const BandMatrix& K = full_.K;
+  Eigen::Matrix2d Koo, Kob, Kbo;
+  Koo << K(0, 0), K(0, 1), K(1, 0), K(1, 1);
+  Kob << K(0, 2), K(0, 3), K(1, 2), K(1, 3);
+  Kbo << K(2, 0), K(2, 1), K(3, 0), K(3, 1);
+  const Eigen::Matrix2d Kinv = Koo.inverse();  // 2x2 closed form
+  X_ = Kinv * Kob;
+  y_ = Kinv * Eigen::Vector2d(full_.f[0], full_.f[1]);
+  const Eigen::Matrix2d dK = Kbo * X_;
+  const Eigen::Vector2d df = Kbo * y_;
+  red_.K.assign_tail(full_.K, cond_);
+  red_.D.assign_tail(full_.D, cond_);  // gyroscopic coupling to a massless node dropped
+  red_.has_D = full_.has_D;
   const int N = size();
-  sys_.K.multiply(q, r);
-  if (sys_.has_D) {
-    sys_.D.multiply(v, tmp_.data());
+  for (int i = 0; i < N; ++i) red_.f[i] = full_.f[i + cond_];
+  for (int a = 0; a < 2; ++a) {
+    red_.f[a] -= df[a];
+    for (int b = 0; b < 2; ++b) red_.K(a, b) -= dK(a, b);
+  }
+}
+
+void Dynamics::reconstruct(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd) {
+  if (!cond_) return;
+  assemble_at(t);
+  const int o = mesh_.dof_offset;
+  const Eigen::Vector2d qb(q[o + 2], q[o + 3]), vb(qd[o + 2], qd[o + 3]);
+  const Eigen::Vector2d qo = y_ - X_ * qb, vo = -X_ * vb;  // rate: quasi-static, X' neglected
+  q[o] = qo[0], q[o + 1] = qo[1];
+  qd[o] = vo[0], qd[o + 1] = vo[1];
+}
+
+void Dynamics::residual(const double* q, const double* v, double* r) const {
+  const System& sys = system();
+  const int N = size();
+  sys.K.multiply(q, r);
+  if (sys.has_D) {
+    sys.D.multiply(v, tmp_.data());
     for (int i = 0; i < N; ++i) r[i] += tmp_[i];
   }
-  for (int i = 0; i < N; ++i) r[i] = sys_.f[i] - r[i];
+  for (int i = 0; i < N; ++i) r[i] = sys.f[i] - r[i];
 }
 
 }  // namespace slidelink

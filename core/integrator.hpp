@@ -25,7 +25,8 @@ class Integrator {
   // One accepted step, never past t_end.
   virtual StepOutcome step(State& s) = 0;
   // Dense output inside the last accepted step: full-size q, qd (2(n+1)).
-  virtual void interpolate(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd) const = 0;
+  // Not const: a quasi-static node is reconstructed at t.
+  virtual void interpolate(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd) = 0;
   const RunStats& stats() const { return stats_; }
 
  protected:
@@ -45,37 +46,47 @@ using IntegratorFactory = std::unique_ptr<Integrator> (*)(const Model&);
 void register_integrator(Method method, IntegratorFactory factory);
 bool has_integrator(Method method);
 
-// Checks a state after a step: NaN/Inf and blow-up (|w| beyond 10 L_t, far
+// Checks a state after a step: NaN/Inf and blow-up (|w| beyond L_t, far
 // outside linear beam theory). Empty string when healthy.
 std::string check_state(const Model& m, const State& s);
 
-// The equations of one segment, shared by the integrators.
+// The equations of one segment, shared by the integrators: the system the
+// integrators see. With a quasi-static transition node (MeshStatus::
+// quasi_static) its two DOFs are condensed out: the integrators step only the
+// remaining ones (offset() / size()) and reconstruct() fills the node in.
 class Dynamics {
  public:
-  explicit Dynamics(const Model& m) : m_(m), sys_(m), Mf_(m.dofs) {}
+  explicit Dynamics(const Model& m) : m_(m), full_(m), red_(m), Mf_(m.dofs) {}
   // Assembles and factors M for the segment's mesh status.
   bool begin_segment(const MeshStatus& s);
-  // D, K, f at time t (profiles -> assemble).
-  void assemble_at(double t) {
-    kin_ = arm_kinematics(m_, t);
-    update_free_length(m_, mesh_, kin_.L.q);
-    assemble_dkf(m_, kin_, mesh_, sys_);
-  }
-  // r = f - D v - K q on the active DOFs (call after assemble_at).
+  // D, K, f at time t (profiles -> assemble -> condense).
+  void assemble_at(double t);
+  // r = f - D v - K q on the integrated DOFs (call after assemble_at).
   void residual(const double* q, const double* v, double* r) const;
   // a = M^{-1} r in place.
   void solve_mass(double* r) const { Mf_.solve(r); }
-  const System& system() const { return sys_; }
+  // Fills the condensed node of full-size q, qd from the rest at time t
+  // (assembles at t); no-op without condensation.
+  void reconstruct(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd);
+
+  const System& system() const { return cond_ ? red_ : full_; }
   const MeshStatus& mesh() const { return mesh_; }
-  int size() const { return mesh_.active_dofs; }
+  int size() const { return mesh_.active_dofs - cond_; }        // integrated DOFs
+  int offset() const { return mesh_.dof_offset + cond_; }        // their first global index
   const Model& model() const { return m_; }
 
  private:
+  void condense();
+
   const Model& m_;
-  System sys_;         // M, D, K, f at the last assembly
-  BandMatrix Mf_;      // factored M of the segment
+  System full_;        // M, D, K, f on all active DOFs at the last assembly
+  System red_;         // the same without the condensed node (quasi-static segments)
+  BandMatrix Mf_;      // factored mass matrix of the integrated DOFs
   MeshStatus mesh_;
   Kinematics kin_;
+  int cond_ = 0;       // condensed DOFs: 2 in a quasi-static segment, else 0
+  Eigen::Matrix2d X_ = Eigen::Matrix2d::Zero();  // q_o = y - X q_b (node o condensed, b the next node) [1, m]
+  Eigen::Vector2d y_ = Eigen::Vector2d::Zero();  // [m, rad]
   mutable Eigen::VectorXd tmp_ = Eigen::VectorXd::Zero(m_.dofs);  // N scratch
 };
 

@@ -278,7 +278,7 @@ Model model_from_json(const json& j, const std::string& default_name) {
   }
   {
     Reader s = top.object("solver", false);
-    s.allow({"method", "dt", "rtol", "atol", "rho_inf", "release_length", "h_min", "max_steps"});
+    s.allow({"method", "dt", "rtol", "atol", "rho_inf", "release_length", "quasi_static_length", "h_min", "max_steps"});
     SolverDef& sv = m.solver;
     sv.method = s.choice<Method>("method",
                                  {{"generalized_alpha", Method::generalized_alpha},
@@ -295,6 +295,7 @@ Model model_from_json(const json& j, const std::string& default_name) {
     if (sv.rho_inf < 0.0 || sv.rho_inf > 1.0)
       throw LoadError(s.path("rho_inf"), "must be in [0, 1], got " + Reader::fmt(sv.rho_inf));
     sv.release_length = s.nonnegative("release_length", sv.release_length);
+    sv.quasi_static_length = s.number("quasi_static_length", sv.quasi_static_length);
     sv.h_min = s.positive("h_min", sv.h_min);
     sv.max_steps = s.integer("max_steps", sv.max_steps);
     if (sv.max_steps < 1) throw LoadError(s.path("max_steps"), "must be >= 1");

@@ -22,6 +22,7 @@ MeshStatus mesh_status(const Model& m, double L) {
   if (j >= 1 && j <= n) {
     s.transition = j - 1;
     s.transition_free = node_past_exit(m, j, L);
+    s.quasi_static = s.transition_free < m.quasi_static_length;
   }
   return s;
 }
@@ -31,10 +32,11 @@ std::vector<double> mesh_event_times(const Model& m) {
   std::vector<double> events;
   const double T = m.duration;
   const int samples = 2048;
-  auto level = [&](int j, double t) {
-    return node_past_exit(m, j, evaluate(m.slide, t).q) - m.release_length;
-  };
+  std::vector<double> levels = {m.release_length};
+  if (m.quasi_static_length > m.release_length) levels.push_back(m.quasi_static_length);
+  for (double lev : levels)
   for (int j = 0; j <= m.beam.elements; ++j) {
+    auto level = [&](int jj, double t) { return node_past_exit(m, jj, evaluate(m.slide, t).q) - lev; };
     double t0 = 0.0, f0 = level(j, t0);
     for (int k = 1; k <= samples; ++k) {
       const double t1 = T * k / samples, f1 = level(j, t1);

@@ -14,6 +14,7 @@ struct MeshStatus {
   double transition_free = 0.0;   // its free length eps = S_{i+1} - L_h [m]
   int active_dofs = 0;            // 2 (n + 1 - first_active)
   int dof_offset = 0;             // 2 first_active: global index of active DOF 0
+  bool quasi_static = false;      // transition node condensed (eps < quasi_static_length)
 };
 
 // Status for free length L. Node j is free when node_past_exit > release_length.
@@ -25,8 +26,9 @@ inline void update_free_length(const Model& m, MeshStatus& s, double L) {
   if (s.transition >= 0) s.transition_free = node_past_exit(m, s.first_active, L);
 }
 
-// Times in (0, T) at which some node crosses x1 = L_h + release_length,
-// sorted, from the slide profile (bisection to round-off).
+// Times in (0, T) at which some node crosses x1 = L_h + release_length or
+// x1 = L_h + quasi_static_length, sorted, from the slide profile (bisection
+// to round-off).
 std::vector<double> mesh_event_times(const Model& m);
 
 }  // namespace slidelink

@@ -49,6 +49,10 @@ struct SolverDef {
   // A node counts as outside the hub only once it is this far past the exit:
   // keeps the transition stiffness EI/eps^3 finite at release. [m]
   double release_length = 0.0;  // 0 = default, 1e-3 * element length
+  // Below this free length the transition element's outer node is handled
+  // quasi-statically (massless, statically condensed): its stiffness
+  // EI/eps^3 would otherwise carry a spurious stiff mode. 0 = off. [m]
+  double quasi_static_length = -1.0;  // < 0 = default
   double h_min = 1e-12;         // dopri5 step-size collapse threshold [s]
   long max_steps = 20'000'000;  // either method, whole run
 };
@@ -70,6 +74,7 @@ struct Model {
   // Derived at compile time.
   double element_length = 0.0;   // l = L_t / n [m]
   double release_length = 0.0;   // resolved solver.release_length [m]
+  double quasi_static_length = 0.0;  // resolved solver.quasi_static_length [m]
   int nodes = 0;                 // n + 1
   int dofs = 0;                  // 2 (n + 1)
   ElementMatrices em;            // one set: all elements are equal

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "core/assemble.hpp"
 #include "core/integrator.hpp"
 #include "core/statics.hpp"
 
@@ -41,6 +42,29 @@ std::string at_time(const std::string& cause, double t) {
   return cause + buf;
 }
 
+// The worst axial compression of the run so far, to tell a beam that buckles
+// (physics) from an integrator that fails (numerics) when a run breaks down.
+struct BucklingWatch {
+  double ratio = 0.0, t = 0.0;
+  AxialLoad load;
+  void update(const Model& m, double time) {
+    const AxialLoad a = exit_axial_load(m, arm_kinematics(m, time));
+    if (a.buckling_ratio > ratio) ratio = a.buckling_ratio, t = time, load = a;
+  }
+  std::string classify(const std::string& cause) const {
+    char buf[256];
+    if (ratio > 1.0) {
+      std::snprintf(buf, sizeof buf,
+                    "physical instability: axial compression %.4g N at the exit exceeded the buckling "
+                    "load %.4g N (ratio %.3g, worst at t = %.6g s); then ",
+                    -load.tension, load.critical, ratio, t);
+      return buf + cause;
+    }
+    std::snprintf(buf, sizeof buf, "numerical failure (axial load stayed below buckling: ratio %.3g): ", ratio);
+    return buf + cause;
+  }
+};
+
 }  // namespace
 
 RunResult simulate(const Model& m, double interval, const Observer& observe) {
@@ -65,6 +89,8 @@ RunResult simulate(const Model& m, double interval, const Observer& observe, Int
   if (observe) emit(0.0, s.q, s.qd);
   next = 1;
 
+  BucklingWatch buckling;
+  buckling.update(m, 0.0);
   const auto& ev = m.mesh_events;
   const size_t n_seg = ev.size() + 1;
   for (size_t g = 0; g < n_seg; ++g) {
@@ -78,6 +104,7 @@ RunResult simulate(const Model& m, double interval, const Observer& observe, Int
     while (o.ok && s.t < t_b) {
       o = integ.step(s);
       if (!o.ok) break;
+      buckling.update(m, s.t);
       const std::string bad = check_state(m, s);
       if (!bad.empty()) o = {false, bad};
       // Samples inside the step come from dense output.
@@ -93,11 +120,14 @@ RunResult simulate(const Model& m, double interval, const Observer& observe, Int
     }
     if (!o.ok) {
       res.ok = false;
-      res.failure = at_time(o.cause, s.t);
+      res.failure = buckling.classify(at_time(o.cause, s.t));
+      res.physical = buckling.ratio > 1.0;
       break;
     }
   }
   res.t_end = s.t;
+  res.buckling_ratio = buckling.ratio;
+  res.buckling_t = buckling.t;
   const RunStats& st = integ.stats();
   res.stats.steps = st.steps;
   res.stats.rejected = st.rejected;

@@ -33,6 +33,9 @@ struct RunResult {
   bool ok = true;
   double t_end = 0.0;         // time reached [s]
   std::string failure;        // cause when !ok (NaN, step-size collapse, blow-up, ...)
+  bool physical = false;      // the failure followed axial compression beyond buckling
+  double buckling_ratio = 0;  // worst axial compression / buckling load over the run
+  double buckling_t = 0;      // when it was worst [s]
   RunStats stats;
 };
 

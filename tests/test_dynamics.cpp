@@ -40,9 +40,10 @@ TEST_CASE("deploying and rotating beam: n = 4, 8, 16, 32 approach n = 64 monoton
 }
 
 TEST_CASE("generalized-alpha and dopri5 agree on every paper case") {
-  // Tolerance on max |tip difference| / peak. Constant-speed retraction pushes a
-  // node into the hub while the transition element's stiffness (EI/eps^3)
-  // resolves a stiff mode that dopri5 follows and generalized-alpha damps: 3%.
+  // Tolerance on max |tip difference| / peak, measured with the default
+  // quasi-static transition rule (eps < 0.05 l): 2.5e-3 (the generalized-alpha
+  // time error at dt = 1e-4 right after a release), 7e-3 for constant-speed
+  // retraction (a node enters the hub at full speed; 2% without the rule).
   namespace fs = std::filesystem;
   int cases = 0;
   for (const auto& e : fs::directory_iterator(test::repo_path("cases"))) {
@@ -57,19 +58,19 @@ TEST_CASE("generalized-alpha and dopri5 agree on every paper case") {
     REQUIRE(a.tip.size() == b.tip.size());
     const double rel = test::max_diff(a.tip, b.tip) / b.peak();
     INFO(name << ": max difference / peak = " << rel);
-    CHECK(rel < (retract_const ? 3e-2 : 1.5e-3));
+    CHECK(rel < (retract_const ? 7e-3 : 2.5e-3));
     ++cases;
   }
   CHECK(cases == 13);
 }
 
 TEST_CASE("generalized-alpha converges at second order in dt to the dopri5 reference (fig04, order in [1.7, 2.5])") {
-  // dt = 1e-4 and 2.5e-5 are in the asymptotic range; at dt >= 2e-4 the stiff
-  // transition element right after a release still dominates (observed order ~1).
+  // dt = 5e-5 and 1.25e-5 are in the asymptotic range; at dt >= 1e-4 the stiff
+  // transition element right after a release still dominates.
   const std::string path = test::repo_path("cases/fig04_deploy.json");
-  const test::Trace ref = test::run_trace(load_case(path, {"solver.method=dopri5", "solver.rtol=1e-10", "solver.atol=1e-13"}));
-  double e1 = test::max_diff(test::run_trace(load_case(path, {"solver.dt=1e-4"})).tip, ref.tip);
-  double e2 = test::max_diff(test::run_trace(load_case(path, {"solver.dt=2.5e-5"})).tip, ref.tip);
+  const test::Trace ref = test::run_trace(load_case(path, {"solver.method=dopri5", "solver.rtol=1e-11", "solver.atol=1e-14"}));
+  double e1 = test::max_diff(test::run_trace(load_case(path, {"solver.dt=5e-5"})).tip, ref.tip);
+  double e2 = test::max_diff(test::run_trace(load_case(path, {"solver.dt=1.25e-5"})).tip, ref.tip);
   const double order = std::log(e1 / e2) / std::log(4.0);
   INFO("errors " << e1 << " -> " << e2 << ", observed order " << order);
   CHECK(order > 1.7);

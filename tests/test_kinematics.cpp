@@ -48,12 +48,15 @@ TEST_CASE("arm kinematics: hub-frame origin rates match finite differences (tol 
 
 TEST_CASE("mesh events: crossing times of a constant-rate slide are exact (tol 1e-12 s)") {
   const Model m = test::model_of(test::paper_case());
-  // Node j (0-based) is released when L - L_t + j l = release: t = (L_t - j l + r - L0) / V.
+  // Node j (0-based) is released when L - L_t + j l = release: t = (L_t - j l + r - L0) / V,
+  // and leaves the quasi-static range at the same formula with quasi_static_length.
   std::vector<double> expect;
-  for (int j = 0; j <= m.beam.elements; ++j) {
-    const double t = (m.beam.length - j * m.element_length + m.release_length - 1.8) / 0.3;
-    if (t > 0 && t < m.duration) expect.push_back(t);
-  }
+  for (double level : {m.release_length, m.quasi_static_length})
+    for (int j = 0; j <= m.beam.elements; ++j) {
+      const double t = (m.beam.length - j * m.element_length + level - 1.8) / 0.3;
+      if (t > 0 && t < m.duration) expect.push_back(t);
+    }
+  REQUIRE(m.quasi_static_length > m.release_length);
   std::sort(expect.begin(), expect.end());
   REQUIRE(m.mesh_events.size() == expect.size());
   for (size_t i = 0; i < expect.size(); ++i) CHECK(std::abs(m.mesh_events[i] - expect[i]) < 1e-12);
