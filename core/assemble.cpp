@@ -52,28 +52,39 @@ void assemble_dkf(const Model& m, const Kinematics& k, const MeshStatus& s, Syst
 
   sys.K.reset(N);
   sys.D.reset(N);
-  sys.has_D = paper;
   sys.f.head(N).setZero();
   if (N == 0) return;
 
-  // Parts shared by every element at this instant.
-  const Mat4 K_common = 0.5 * w2 * em.ka2 - w2 * em.M + c * (Sdd * em.C.transpose() - Sd * Sd * em.B);
-  const Mat4 G = em.C.transpose() - em.C;
+  // Parts shared by every element at this instant; terms the motion cannot
+  // have (no spin, no axial acceleration, consistent formulation) are skipped.
+  const bool spin = w != 0.0 || wd != 0.0;
+  const bool axial = spin || A != 0.0;
+  const bool convective = paper && (Sd != 0.0 || Sdd != 0.0);
+  Mat4 K_common = Mat4::Zero();
+  if (spin) K_common += 0.5 * w2 * em.ka2 - w2 * em.M;
+  if (convective) K_common += Sdd * em.C.transpose() - Sd * Sd * em.B;
   const Vec4 f1 = -wd * em.a + c * Sd * w * em.b;  // times S_i
   const Vec4 f0 = -wd * em.e - (k.a_perp + 2.0 * w * Sd - g_perp) * em.a +
                   c * (Sd * w * em.d + Sd * k.v_perp * em.b);
+  const bool forced = f1.squaredNorm() + f0.squaredNorm() > 0.0;
+  sys.has_D = convective && Sd != 0.0;
+  const Mat4 G = Sd * (em.C.transpose() - em.C);
 
   // Axial force carried through element i from everything outboard of it.
   double T = paper ? 0.0 : me * (w2 * Se - A);
+  const bool tension = axial || T != 0.0;
   for (int i = n - 1; i >= first_element(s); --i) {
     const double Si = k.S + i * l;
     const int r = row_of(s, i);
-    const Mat4 Ke = bending(m, s, i) + K_common + (w2 * Si - A) * em.ka1 + T * em.Bn;
+    Mat4 Ke = bending(m, s, i) + K_common;
+    if (tension) Ke += (w2 * Si - A) * em.ka1 + T * em.Bn;
     sys.K.add_block(r, Ke);
-    if (paper) sys.D.add_block(r, G, Sd);
-    const Vec4 fe = Si * f1 + f0;
-    for (int a = 0; a < 4; ++a)
-      if (r + a >= 0) sys.f[r + a] += fe[a];
+    if (sys.has_D) sys.D.add_block(r, G);
+    if (forced) {
+      const Vec4 fe = Si * f1 + f0;
+      for (int a = 0; a < 4; ++a)
+        if (r + a >= 0) sys.f[r + a] += fe[a];
+    }
     T += rho * l * (w2 * (Si + 0.5 * l) - A);
   }
 
@@ -82,6 +93,7 @@ void assemble_dkf(const Model& m, const Kinematics& k, const MeshStatus& s, Syst
   sys.K(iw, iw) += -me * w2;
   sys.f[iw] += -me * wd * Se - me * (k.a_perp + 2.0 * w * Sd) + me * g_perp;
   if (!paper) return;
+  sys.has_D = sys.has_D || Sd != 0.0;
   sys.D(iw, is) += me * Sd;
   sys.K(iw, is) += me * Sdd;
   sys.D(is, iw) += -me * Sd;

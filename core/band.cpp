@@ -13,6 +13,13 @@ void BandMatrix::reset(int n) {
 }
 
 void BandMatrix::add_block(int r0, const Eigen::Matrix4d& A, double s) {
+  if (r0 >= 0 && r0 + 4 <= n_) {  // interior: no clipping
+    for (int a = 0; a < 4; ++a) {
+      double* row = &(*this)(r0 + a, r0);
+      for (int b = 0; b < 4; ++b) row[b] += s * A(a, b);
+    }
+    return;
+  }
   for (int a = 0; a < 4; ++a) {
     const int i = r0 + a;
     if (i < 0 || i >= n_) continue;
