@@ -1,7 +1,7 @@
 # core: the simulator. Eigen and nlohmann-json only.
 add_library(slidelink_core STATIC
   profile.cpp element.cpp model.cpp kinematics.cpp mesh.cpp band.cpp
-  assemble.cpp shape.cpp statics.cpp integrator.cpp galpha.cpp dopri.cpp
+  assemble.cpp shape.cpp segment.cpp statics.cpp integrator.cpp galpha.cpp dopri.cpp
   simulate.cpp load.cpp csv.cpp atomic_file.cpp)
 target_include_directories(slidelink_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(slidelink_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)

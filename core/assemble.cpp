@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "core/segment.hpp"
+
 namespace slidelink {
 
 namespace {
@@ -11,6 +13,9 @@ int first_element(const MeshStatus& s) { return s.transition >= 0 ? s.transition
 int row_of(const MeshStatus& s, int element) { return 2 * element - s.dof_offset; }
 
 // Bending stiffness of element i: the transition element's outer block uses its free length.
+// The free segment replaces the transition element's whole contribution.
+bool is_segment(const Model& m, const MeshStatus& s, int i) { return m.segment && i == s.transition; }
+
 Mat4 bending(const Model& m, const MeshStatus& s, int i) {
   if (i != s.transition) return m.em.K;
   Mat4 K = Mat4::Zero();
@@ -26,7 +31,15 @@ void assemble_mass(const Model& m, const MeshStatus& s, BandMatrix& M) {
   const int N = s.active_dofs, n = m.beam.elements;
   M.reset(N);
   if (N == 0) return;
-  for (int i = first_element(s); i < n; ++i) M.add_block(row_of(s, i), m.em.M);
+  for (int i = first_element(s); i < n; ++i) {
+    if (is_segment(m, s, i)) {
+      const Mat2 Ms = free_segment_mass(m, s.transition_free);
+      for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b) M(a, b) += Ms(a, b);
+    } else {
+      M.add_block(row_of(s, i), m.em.M);
+    }
+  }
   M(N - 2, N - 2) += m.beam.end_mass;  // point mass, no rotary inertia
 }
 
@@ -69,6 +82,7 @@ void assemble_dkf(const Model& m, const Kinematics& k, const MeshStatus& s, Syst
   const bool forced = f1.squaredNorm() + f0.squaredNorm() > 0.0;
   sys.has_D = convective && Sd != 0.0;
   const Mat4 G = Sd * (em.C.transpose() - em.C);
+  if (m.segment && s.transition >= 0) sys.has_D = true;
 
   // Axial force carried through element i from everything outboard of it.
   double T = paper ? 0.0 : me * (w2 * Se - A);
@@ -76,6 +90,14 @@ void assemble_dkf(const Model& m, const Kinematics& k, const MeshStatus& s, Syst
   for (int i = n - 1; i >= first_element(s); --i) {
     const double Si = k.S + i * l;
     const int r = row_of(s, i);
+    if (is_segment(m, s, i)) {
+      const SegmentTerms seg = free_segment(m, k, s.transition_free, T);
+      for (int a = 0; a < 2; ++a) {
+        sys.f[a] += seg.f[a];
+        for (int b = 0; b < 2; ++b) sys.K(a, b) += seg.K(a, b), sys.D(a, b) += seg.D(a, b);
+      }
+      continue;  // first element: nothing inboard needs its tension
+    }
     Mat4 Ke = bending(m, s, i) + K_common;
     if (tension) Ke += (w2 * Si - A) * em.ka1 + T * em.Bn;
     sys.K.add_block(r, Ke);
@@ -121,14 +143,19 @@ AxialLoad exit_axial_load(const Model& m, const Kinematics& k) {
 }
 
 double elastic_energy(const Model& m, const MeshStatus& s, const Eigen::VectorXd& q,
-                      const Eigen::VectorXd& qd) {
+                      const Eigen::VectorXd& qd, double V) {
   const int n = m.beam.elements;
   if (s.active_dofs == 0) return 0.0;
   double E = 0.0;
   // Frozen entries of q, qd are zero, so element blocks can use global indices.
   for (int i = first_element(s); i < n; ++i) {
     const Vec4 qe = q.segment<4>(2 * i), ve = qd.segment<4>(2 * i);
-    E += 0.5 * ve.dot(m.em.M * ve) + 0.5 * qe.dot(bending(m, s, i) * qe);
+    if (is_segment(m, s, i)) {
+      E += free_segment_kinetic_energy(m, s.transition_free, qe.tail<2>(), ve.tail<2>(), V);
+    } else {
+      E += 0.5 * ve.dot(m.em.M * ve);
+    }
+    E += 0.5 * qe.dot(bending(m, s, i) * qe);
   }
   const double vt = qd[m.dofs - 2];
   return E + 0.5 * m.beam.end_mass * vt * vt;

@@ -43,8 +43,10 @@ struct AxialLoad {
 };
 AxialLoad exit_axial_load(const Model& m, const Kinematics& k);
 
-// Elastic energy of the free part: 1/2 qd^T M qd + 1/2 q^T K_bending q. [J]
+// Elastic energy of the free part: 1/2 int rho (Du/Dt)^2 + 1/2 int EI u''^2,
+// i.e. 1/2 qd^T M qd + 1/2 q^T K_bending q plus, on a free segment, its
+// convective part (V = L', the sliding speed [m/s]). [J]
 double elastic_energy(const Model& m, const MeshStatus& s, const Eigen::VectorXd& q,
-                      const Eigen::VectorXd& qd);
+                      const Eigen::VectorXd& qd, double V = 0.0);
 
 }  // namespace slidelink

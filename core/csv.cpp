@@ -28,7 +28,7 @@ void CsvTrace::add(const Sample& s) {
       buf, sizeof buf, "%.10g,%.10g,%.10e,%d,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10e,%.10e,%.10e\n",
       s.t, L, w, tr + 1, tr >= 0 ? s.mesh->transition_free : 0.0, k.theta1.q, k.theta2.q,
       k.theta, k.o.x(), k.o.y(), tip.x(), tip.y(), slope,
-      elastic_energy(m_, *s.mesh, q, *s.qd), exit_axial_load(m_, k).tension);
+      elastic_energy(m_, *s.mesh, q, *s.qd, k.L.qd), exit_axial_load(m_, k).tension);
   text_.append(buf, static_cast<size_t>(len));
   ++rows_;
 }

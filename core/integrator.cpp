@@ -47,6 +47,7 @@ std::string check_state(const Model& m, const State& s) {
 bool Dynamics::begin_segment(const MeshStatus& s) {
   mesh_ = s;
   cond_ = (s.quasi_static && s.active_dofs >= 4) ? 2 : 0;
+  mass_varies_ = m_.segment && s.transition >= 0 && cond_ == 0;
   assemble_mass(m_, s, full_.M);
   // A quasi-static node is massless: its rows and columns of M go.
   if (cond_) red_.M.assign_tail(full_.M, cond_);
@@ -57,6 +58,11 @@ bool Dynamics::begin_segment(const MeshStatus& s) {
 void Dynamics::assemble_at(double t) {
   kin_ = arm_kinematics(m_, t);
   update_free_length(m_, mesh_, kin_.L.q);
+  if (mass_varies_) {
+    assemble_mass(m_, mesh_, full_.M);
+    Mf_ = full_.M;
+    Mf_.factor();
+  }
   assemble_dkf(m_, kin_, mesh_, full_);
   if (cond_) condense();
 }

@@ -85,6 +85,7 @@ class Dynamics {
   MeshStatus mesh_;
   Kinematics kin_;
   int cond_ = 0;       // condensed DOFs: 2 in a quasi-static segment, else 0
+  bool mass_varies_ = false;  // free-segment transition element: M depends on eps(t)
   Eigen::Matrix2d X_ = Eigen::Matrix2d::Zero();  // q_o = y - X q_b (node o condensed, b the next node) [1, m]
   Eigen::Vector2d y_ = Eigen::Vector2d::Zero();  // [m, rad]
   mutable Eigen::VectorXd tmp_ = Eigen::VectorXd::Zero(m_.dofs);  // N scratch

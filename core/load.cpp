@@ -219,9 +219,12 @@ Model model_from_json(const json& j, const std::string& default_name) {
   m.name = top.string("name", default_name);
   m.description = top.string("description", "");
 
+  m.formulation = top.choice<Formulation>(
+      "formulation", {{"paper", Formulation::paper}, {"consistent", Formulation::consistent}},
+      Formulation::consistent);
   {
     Reader b = top.object("beam");
-    b.allow({"length", "mass_per_length", "EI", "elements", "end_mass"});
+    b.allow({"length", "mass_per_length", "EI", "elements", "end_mass", "transition_element"});
     m.beam.length = b.positive("length");
     m.beam.mass_per_length = b.positive("mass_per_length");
     m.beam.EI = b.positive("EI");
@@ -229,6 +232,17 @@ Model model_from_json(const json& j, const std::string& default_name) {
     if (n < 1 || n > 4096) throw LoadError(b.path("elements"), "must be in [1, 4096], got " + std::to_string(n));
     m.beam.elements = static_cast<int>(n);
     m.beam.end_mass = b.nonnegative("end_mass", 0.0);
+    const TransitionElement def = m.formulation == Formulation::consistent
+                                      ? TransitionElement::free_segment
+                                      : TransitionElement::full_length;
+    m.beam.transition = b.choice<TransitionElement>(
+        "transition_element",
+        {{"full_length", TransitionElement::full_length}, {"free_segment", TransitionElement::free_segment}},
+        def);
+    if (m.beam.transition == TransitionElement::free_segment && m.formulation == Formulation::paper)
+      throw LoadError(b.path("transition_element"),
+                      "free_segment is derived in the consistent (material) description; "
+                      "use it with formulation \"consistent\"");
     b.finish();
   }
   {
@@ -266,9 +280,6 @@ Model model_from_json(const json& j, const std::string& default_name) {
       throw LoadError("gravity", "expected an array of two numbers [gX, gY]");
     m.gravity = {(*g)[0].get<double>(), (*g)[1].get<double>()};
   }
-  m.formulation = top.choice<Formulation>(
-      "formulation", {{"paper", Formulation::paper}, {"consistent", Formulation::consistent}},
-      Formulation::consistent);
   m.duration = top.positive("duration");
   {
     Reader o = top.object("output", false);

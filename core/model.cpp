@@ -8,6 +8,10 @@ namespace slidelink {
 
 const char* to_string(Formulation f) { return f == Formulation::paper ? "paper" : "consistent"; }
 
+const char* to_string(TransitionElement t) {
+  return t == TransitionElement::free_segment ? "free_segment" : "full_length";
+}
+
 const char* to_string(Method m) {
   switch (m) {
     case Method::generalized_alpha: return "generalized_alpha";
@@ -28,6 +32,7 @@ void compile(Model& m) {
   m.nodes = m.beam.elements + 1;
   m.dofs = 2 * m.nodes;
   m.em = element_matrices(m.beam.mass_per_length, m.beam.EI, m.element_length);
+  m.segment = m.beam.transition == TransitionElement::free_segment;
   m.rotates = !is_static(m.theta1) || !is_static(m.theta2);
   m.has_gravity = m.gravity.squaredNorm() > 0.0;
   m.mesh_events = mesh_event_times(m);

@@ -14,11 +14,15 @@
 namespace slidelink {
 
 enum class Formulation { paper, consistent };
+// The transition element: the paper's (full-length mass, free-length
+// stiffness) or the free segment of core/segment.hpp (consistent only).
+enum class TransitionElement { full_length, free_segment };
 // cvode_* are provided by the optional sundials/ library (registered at start-up).
 enum class Method { generalized_alpha, dopri5, cvode_bdf, cvode_adams };
 
 const char* to_string(Formulation f);
 const char* to_string(Method m);
+const char* to_string(TransitionElement t);
 
 struct BeamDef {
   double length = 0.0;           // L_t [m]
@@ -26,6 +30,8 @@ struct BeamDef {
   double EI = 0.0;               // flexural rigidity [N m^2]
   int elements = 0;              // n equal elements over the whole beam
   double end_mass = 0.0;         // m_e at the tip [kg]
+  // Default: free_segment with the consistent formulation, full_length with the paper's.
+  TransitionElement transition = TransitionElement::full_length;
 };
 
 struct HubDef {
@@ -79,6 +85,7 @@ struct Model {
   int dofs = 0;                  // 2 (n + 1)
   ElementMatrices em;            // one set: all elements are equal
   std::vector<double> mesh_events;  // sorted times in (0, duration) where a node's status changes [s]
+  bool segment = false;          // transition element is the free segment
   bool rotates = false;          // theta1 or theta2 moves
   bool has_gravity = false;      // nonzero gravity
 };

@@ -16,7 +16,7 @@ Trace run_trace(const Model& m, double interval, bool energy) {
     tr.t.push_back(s.t);
     tr.tip.push_back((*s.q)[m.dofs - 2]);
     tr.L.push_back(s.kin->L.q);
-    if (energy) tr.energy.push_back(elastic_energy(m, *s.mesh, *s.q, *s.qd));
+    if (energy) tr.energy.push_back(elastic_energy(m, *s.mesh, *s.q, *s.qd, s.kin->L.qd));
   });
   return tr;
 }

@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <map>
 
 #include "core/assemble.hpp"
 #include "core/shape.hpp"
@@ -31,16 +32,16 @@ TEST_CASE("fixed length, fixed hub: energy is conserved (gen-alpha rho_inf=1: re
 
 namespace {
 // Mismatch of the energy balance over the run, relative to the energy that flowed out.
-double energy_identity_mismatch(int n, double* flowed = nullptr) {
+double energy_identity_mismatch(int n, const std::string& element, double* flowed = nullptr) {
   const double V = 0.3;
   const Model m = test::model_of(
       test::paper_case(), {"formulation=consistent", "beam.elements=" + std::to_string(n), "duration=3",
                            "solver.rho_inf=1", "solver.dt=2e-5", "solver.release_length=1e-7",
-                           "solver.quasi_static_length=0"});
+                           "solver.quasi_static_length=0", "beam.transition_element=" + element});
   std::vector<double> E, F;
   const double dt = 1e-4;
   simulate(m, dt, [&](const Sample& s) {
-    E.push_back(elastic_energy(m, *s.mesh, *s.q, *s.qd));
+    E.push_back(elastic_energy(m, *s.mesh, *s.q, *s.qd, s.kin->L.qd));
     const double s_exit = m.beam.length - s.kin->L.q + 1e-10;
     const double curv = shape_at(m, *s.q, s_exit, s.kin->L.q).curv;
     F.push_back(-0.5 * m.beam.EI * V * curv * curv);
@@ -52,15 +53,22 @@ double energy_identity_mismatch(int n, double* flowed = nullptr) {
 }
 }  // namespace
 
-TEST_CASE("consistent formulation, constant-speed deployment: dE/dt = -1/2 EI V w''(exit)^2 (rel 5e-5, shrinking with n)") {
-  double prev = 1e9;
-  for (int n : {4, 8, 16}) {
-    double flowed = 0;
-    const double mis = energy_identity_mismatch(n, &flowed);
-    INFO("n = " << n << ": energy out " << flowed << " J, mismatch " << mis);
-    CHECK(flowed < 0.0);
-    CHECK(mis < 5e-5);
-    CHECK(mis <= prev);
-    prev = mis;
+TEST_CASE("consistent formulation, constant-speed deployment: dE/dt = -1/2 EI V w''(exit)^2, mismatch shrinking with n") {
+  // The paper's transition element satisfies the identity exactly in
+  // semi-discrete form (its energy changes only through K(eps)): rel 5e-5 from
+  // time integration. The free segment satisfies it to a discretisation error
+  // of order ~2 in n: rel 2e-3 (n=4), 5e-4 (n=8), 1.5e-4 (n=16).
+  const std::map<int, double> segment_tol = {{4, 2e-3}, {8, 5e-4}, {16, 1.5e-4}};
+  for (std::string element : {"full_length", "free_segment"}) {
+    double prev = 1e9;
+    for (int n : {4, 8, 16}) {
+      double flowed = 0;
+      const double mis = energy_identity_mismatch(n, element, &flowed);
+      INFO(element << " n = " << n << ": energy out " << flowed << " J, mismatch " << mis);
+      CHECK(flowed < 0.0);
+      CHECK(mis < (element == "full_length" ? 5e-5 : segment_tol.at(n)));
+      CHECK(mis <= prev);
+      prev = mis;
+    }
   }
 }
