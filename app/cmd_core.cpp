@@ -76,6 +76,8 @@ int info(const std::string& path, const std::vector<std::string>& sets) {
               m.beam.mass_per_length, m.beam.EI, m.beam.end_mass);
   std::printf("mesh         %d elements of %g m, %d nodes, %d DOFs; release length %g m\n",
               m.beam.elements, m.element_length, m.nodes, m.dofs, m.release_length);
+  std::printf("transition   %s element; quasi-static below %g m of free length\n",
+              to_string(m.beam.transition), m.quasi_static_length);
   std::printf("hub          L_h %g m; shoulder %g m\n", m.hub.length, m.arm.shoulder_length);
   std::printf("t = 0        free length %g m, %d active DOFs\n", L0, s.active_dofs);
   std::printf("node status at t = 0 (x1 - L_h per node):\n");
@@ -85,13 +87,13 @@ int info(const std::string& path, const std::vector<std::string>& sets) {
     std::printf("  node %3d  %+9.4f m  %s\n", j + 1, p, st);
   }
   if (s.transition >= 0)
-    std::printf("transition   element %d, free length %g m\n", s.transition + 1, s.transition_free);
+    std::printf("t = 0        transition element %d, free length %g m\n", s.transition + 1, s.transition_free);
   else
-    std::printf("transition   none\n");
+    std::printf("t = 0        no transition element\n");
   const Eigen::VectorXd w = natural_frequencies(m, L0, 3);
   std::printf("frequencies  (bending, t = 0):");
   for (int i = 0; i < w.size(); ++i) std::printf("  %.5g rad/s (%.4g Hz)", w[i], w[i] / (2 * M_PI));
-  std::printf("\nnode crossings (%zu):", m.mesh_events.size());
+  std::printf("\nnode crossings (%zu; exit + release length and quasi-static limit):", m.mesh_events.size());
   for (double t : m.mesh_events) std::printf(" %.6g", t);
   std::printf(" s\n");
   return ok;

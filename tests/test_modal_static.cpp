@@ -134,3 +134,20 @@ TEST_CASE("rotation at constant rate: centrifugal stiffening beats spin softenin
   CHECK(w > w0);
   CHECK(w < std::sqrt(w0 * w0 + 3.0 * 9.0));  // bounded Southwell coefficient (< 3 here)
 }
+
+TEST_CASE("short free length: the free-segment transition element keeps n = 4 within 0.6% of the first cantilever frequency") {
+  // Less than one element outside the hub: the paper's transition element
+  // (full-length mass) is 8.5-85% low; the free segment is a Hermite
+  // cantilever of the free length (one-element error +0.48%).
+  for (double L : {0.1, 0.2, 0.3, 0.45, 0.6, 0.9}) {
+    const Model seg = test::model_of(test::held_case(L), {"formulation=consistent"});
+    const Model full = test::model_of(test::held_case(L), {"formulation=consistent", "beam.transition_element=full_length"});
+    REQUIRE(seg.segment);
+    const double exact = omega(kBetaL[0], seg, L);
+    const double e_seg = natural_frequencies(seg, L, 1)[0] / exact - 1;
+    const double e_full = natural_frequencies(full, L, 1)[0] / exact - 1;
+    INFO("L/l = " << L / 0.9 << ": free segment " << e_seg << ", full length " << e_full);
+    CHECK(std::abs(e_seg) < 6e-3);
+    if (L < 0.9) CHECK(e_full < -0.08);
+  }
+}
