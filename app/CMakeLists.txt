@@ -1,5 +1,6 @@
 find_package(CLI11 REQUIRED)
 add_executable(slidelink main.cpp cmd_core.cpp)
+target_sources(slidelink PRIVATE cmd_converge.cpp)  # converge, estimate (issue 4)
 target_include_directories(slidelink PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(slidelink PRIVATE slidelink_core CLI11::CLI11)
 if(SLIDELINK_RENDER)

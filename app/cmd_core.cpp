@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "app/commands.hpp"
+#include "core/convergence.hpp"
 #include "core/csv.hpp"
 #include "core/load.hpp"
 #include "core/simulate.hpp"
@@ -18,6 +19,7 @@ struct RunArgs {
   std::string case_path, csv;
   std::vector<std::string> sets;
   bool quiet = false;
+  bool error_estimate = false;
 };
 
 int run(const RunArgs& a) {
@@ -43,6 +45,12 @@ int run(const RunArgs& a) {
   } catch (const std::exception& e) {
     std::fprintf(stderr, "slidelink: error: %s\n", e.what());
     return io_error;
+  }
+  if (a.error_estimate) {
+    // Re-runs the case at dt/2, dt/4 (or tighter rtol) and 2n, 4n: ~8x the run.
+    const ErrorEstimate e = estimate_errors(m);
+    std::fputs(describe(e).c_str(), stderr);
+    if (!e.ok) return numerical_failure;
   }
   if (r.buckling_ratio > 1.0)
     std::fprintf(stderr,
@@ -108,6 +116,8 @@ void register_core_commands(CLI::App& app, int& exit_code) {
   r->add_option("--csv", a->csv, "output CSV (default out/<name>.csv; - for stdout)");
   r->add_option("--set", a->sets, "override a scalar key: --set beam.elements=16")->take_all();
   r->add_flag("-q,--quiet", a->quiet, "no summary line on stderr");
+  r->add_flag("--error-estimate", a->error_estimate,
+              "also estimate this run's time-integration and discretisation error (re-runs it, ~8x cost)");
   r->callback([a, &exit_code] { exit_code = run(*a); });
 
   auto ip = std::make_shared<RunArgs>();

@@ -8,6 +8,7 @@ int main(int argc, char** argv) {
                "prismatic joint on a planar arm (Al-Bedoor & Khulief 1997)"};
   app.require_subcommand(1);
   int exit_code = slidelink::app::ok;
+  slidelink::app::register_converge_commands(app, exit_code);  // first: also registers the CVODE integrators
   slidelink::app::register_core_commands(app, exit_code);
 #ifdef SLIDELINK_HAVE_RENDER
   slidelink::app::register_render_commands(app, exit_code);

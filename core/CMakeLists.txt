@@ -5,3 +5,4 @@ add_library(slidelink_core STATIC
   simulate.cpp load.cpp csv.cpp atomic_file.cpp)
 target_include_directories(slidelink_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(slidelink_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
+target_sources(slidelink_core PRIVATE convergence.cpp)  # observed order, Richardson, error metrics (issue 4)

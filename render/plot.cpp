@@ -39,6 +39,27 @@ std::string tick_label(double v, double step) {
 
 Rgba series_colour(std::size_t i) { return kSeries[i % (sizeof kSeries / sizeof kSeries[0])]; }
 
+std::vector<double> decade_ticks(double lo, double hi, int target) {
+  std::vector<double> t;
+  if (!(lo > 0.0) || !(hi >= lo)) return t;
+  const int e0 = static_cast<int>(std::ceil(std::log10(lo) - 1e-9)), e1 = static_cast<int>(std::floor(std::log10(hi) + 1e-9));
+  const int every = std::max(1, (e1 - e0 + target) / std::max(1, target));
+  for (int e = e0; e <= e1; ++e)
+    if ((e - e0) % every == 0) t.push_back(std::pow(10.0, e));
+  return t;
+}
+
+namespace {
+std::string decade_label(double v) {
+  const int e = static_cast<int>(std::lround(std::log10(v)));
+  if (e == 0) return "1";
+  if (e == 1) return "10";
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "1e%d", e);
+  return buf;
+}
+}  // namespace
+
 std::vector<double> nice_ticks(double lo, double hi, int target) {
   std::vector<double> t;
   if (!(hi > lo)) return {lo};
@@ -51,24 +72,43 @@ std::vector<double> nice_ticks(double lo, double hi, int target) {
 PlotAxes render_plot(const std::vector<PlotSeries>& series, const PlotOptions& opt, Image& out) {
   if (series.empty()) throw RenderError("plot: no series");
   double xl = 1e300, xh = -1e300, yl = 1e300, yh = -1e300;
+  // A point is drawn when finite and, on a log axis, positive.
+  auto shown = [&](double x, double y) {
+    return std::isfinite(x) && std::isfinite(y) && (!opt.log_x || x > 0.0) && (!opt.log_y || y > 0.0);
+  };
   for (const auto& s : series) {
     if (s.x.size() != s.y.size()) throw RenderError("plot: series '" + s.label + "' x/y sizes differ");
     for (std::size_t i = 0; i < s.x.size(); ++i) {
-      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
+      if (!shown(s.x[i], s.y[i])) continue;
       xl = std::min(xl, s.x[i]), xh = std::max(xh, s.x[i]);
       yl = std::min(yl, s.y[i]), yh = std::max(yh, s.y[i]);
     }
   }
   if (xl > xh) throw RenderError("plot: no finite data");
-  if (xh - xl < 1e-12) xh = xl + 1.0;
-  if (yh - yl < 1e-12) yl -= 1.0, yh += 1.0;
-  const double ypad = 0.06 * (yh - yl);
-  yl -= ypad, yh += ypad;
-  // Snap the y range outwards to ticks; x stays on the data (time starts at 0).
-  const std::vector<double> yt0 = nice_ticks(yl, yh, 6);
-  const double ystep = yt0.size() > 1 ? yt0[1] - yt0[0] : 1.0;
-  yl = std::floor(yl / ystep + 1e-9) * ystep;
-  yh = std::ceil(yh / ystep - 1e-9) * ystep;
+  // Log axes: snapped outwards to whole decades.
+  auto decades = [](double& lo, double& hi) {
+    lo = std::pow(10.0, std::floor(std::log10(lo) + 1e-9));
+    hi = std::pow(10.0, std::ceil(std::log10(hi) - 1e-9));
+    if (hi <= lo) hi = lo * 10.0;
+  };
+  if (opt.log_x) {
+    decades(xl, xh);
+  } else if (xh - xl < 1e-12) {
+    xh = xl + 1.0;
+  }
+  double ystep = 1.0;
+  if (opt.log_y) {
+    decades(yl, yh);
+  } else {
+    if (yh - yl < 1e-12) yl -= 1.0, yh += 1.0;
+    const double ypad = 0.06 * (yh - yl);
+    yl -= ypad, yh += ypad;
+    // Snap the y range outwards to ticks; x stays on the data (time starts at 0).
+    const std::vector<double> yt0 = nice_ticks(yl, yh, 6);
+    ystep = yt0.size() > 1 ? yt0[1] - yt0[0] : 1.0;
+    yl = std::floor(yl / ystep + 1e-9) * ystep;
+    yh = std::ceil(yh / ystep - 1e-9) * ystep;
+  }
 
   const float fs = std::clamp(static_cast<float>(opt.height) * 0.027f, 10.0f, 24.0f);
   Canvas canvas(opt.width, opt.height, fs);
@@ -76,13 +116,17 @@ PlotAxes render_plot(const std::vector<PlotSeries>& series, const PlotOptions& o
   ImFont* font = canvas.body_font();
   ImFont* tfont = canvas.title_font();
 
-  const std::vector<double> xt = nice_ticks(xl, xh, 8), yt = nice_ticks(yl, yh, 6);
+  const std::vector<double> xt = opt.log_x ? decade_ticks(xl, xh, 10) : nice_ticks(xl, xh, 8);
+  const std::vector<double> yt = opt.log_y ? decade_ticks(yl, yh, 8) : nice_ticks(yl, yh, 6);
   const double xstep = xt.size() > 1 ? xt[1] - xt[0] : 1.0;
+  auto xlabel = [&](double v) { return opt.log_x ? decade_label(v) : tick_label(v, xstep); };
+  auto ylabel = [&](double v) { return opt.log_y ? decade_label(v) : tick_label(v, ystep); };
   float ylab_w = 0;
-  for (double v : yt) ylab_w = std::max(ylab_w, font->CalcTextSizeA(fs, 1e9f, 0, tick_label(v, ystep).c_str()).x);
+  for (double v : yt) ylab_w = std::max(ylab_w, font->CalcTextSizeA(fs, 1e9f, 0, ylabel(v).c_str()).x);
 
   PlotAxes ax;
   ax.x0 = xl, ax.x1 = xh, ax.y0 = yl, ax.y1 = yh;
+  ax.log_x = opt.log_x, ax.log_y = opt.log_y;
   ax.left = 1.6f * fs + ylab_w + 0.8f * fs;
   ax.right = static_cast<float>(opt.width) - 1.2f * fs;
   ax.top = (opt.title.empty() ? 1.0f : 2.4f) * fs;
@@ -92,7 +136,7 @@ PlotAxes render_plot(const std::vector<PlotSeries>& series, const PlotOptions& o
   const ImU32 ink = IM_COL32(20, 20, 20, 255), grid = IM_COL32(225, 225, 225, 255);
   for (double v : xt) dl->AddLine(ImVec2(ax.px(v), ax.top), ImVec2(ax.px(v), ax.bottom), grid, 1.0f);
   for (double v : yt) dl->AddLine(ImVec2(ax.left, ax.py(v)), ImVec2(ax.right, ax.py(v)), grid, 1.0f);
-  if (yl < 0 && yh > 0) dl->AddLine(ImVec2(ax.left, ax.py(0)), ImVec2(ax.right, ax.py(0)), IM_COL32(170, 170, 170, 255), 1.0f);
+  if (!opt.log_y && yl < 0 && yh > 0) dl->AddLine(ImVec2(ax.left, ax.py(0)), ImVec2(ax.right, ax.py(0)), IM_COL32(170, 170, 170, 255), 1.0f);
 
   // Curves, clipped to the plot area.
   dl->PushClipRect(ImVec2(ax.left, ax.top), ImVec2(ax.right, ax.bottom), true);
@@ -101,11 +145,13 @@ PlotAxes render_plot(const std::vector<PlotSeries>& series, const PlotOptions& o
     pts.clear();
     const auto& s = series[i];
     for (std::size_t j = 0; j < s.x.size(); ++j) {
-      if (!std::isfinite(s.x[j]) || !std::isfinite(s.y[j])) continue;
+      if (!shown(s.x[j], s.y[j])) continue;
       pts.emplace_back(ax.px(s.x[j]), ax.py(s.y[j]));
     }
     if (pts.size() >= 2)
       dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), col(series_colour(i)), 0, std::max(1.5f, 0.12f * fs));
+    if (opt.markers)
+      for (const ImVec2& p : pts) dl->AddCircleFilled(p, std::max(2.5f, 0.22f * fs), col(series_colour(i)));
   }
   dl->PopClipRect();
 
@@ -115,14 +161,14 @@ PlotAxes render_plot(const std::vector<PlotSeries>& series, const PlotOptions& o
   for (double v : xt) {
     const float x = ax.px(v);
     dl->AddLine(ImVec2(x, ax.bottom), ImVec2(x, ax.bottom - tick), ink, 1.2f);
-    const std::string lab = tick_label(v, xstep);
+    const std::string lab = xlabel(v);
     const ImVec2 sz = font->CalcTextSizeA(fs, 1e9f, 0, lab.c_str());
     dl->AddText(font, fs, ImVec2(x - 0.5f * sz.x, ax.bottom + 0.25f * fs), ink, lab.c_str());
   }
   for (double v : yt) {
     const float y = ax.py(v);
     dl->AddLine(ImVec2(ax.left, y), ImVec2(ax.left + tick, y), ink, 1.2f);
-    const std::string lab = tick_label(v, ystep);
+    const std::string lab = ylabel(v);
     const ImVec2 sz = font->CalcTextSizeA(fs, 1e9f, 0, lab.c_str());
     dl->AddText(font, fs, ImVec2(ax.left - 0.3f * fs - sz.x, y - 0.5f * sz.y), ink, lab.c_str());
   }

@@ -2,11 +2,18 @@ find_package(doctest REQUIRED)
 include(${doctest_DIR}/doctest.cmake)
 
 add_executable(core_tests
-  support.cpp test_element.cpp test_kinematics.cpp test_modal_static.cpp test_energy.cpp test_dynamics.cpp test_load.cpp test_stress.cpp alloc_counter.cpp)
+  support.cpp test_element.cpp test_kinematics.cpp test_modal_static.cpp test_energy.cpp test_dynamics.cpp test_load.cpp test_stress.cpp alloc_counter.cpp test_convergence.cpp)
 target_link_libraries(core_tests PRIVATE slidelink_core doctest::doctest)
 target_include_directories(core_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(core_tests PRIVATE SLIDELINK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 doctest_discover_tests(core_tests)
+if(TARGET slidelink_sundials)  # CVODE baselines (sundials/)
+  add_executable(sundials_tests support.cpp test_sundials.cpp)
+  target_link_libraries(sundials_tests PRIVATE slidelink_sundials doctest::doctest)
+  target_include_directories(sundials_tests PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_definitions(sundials_tests PRIVATE SLIDELINK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  doctest_discover_tests(sundials_tests)
+endif()
 
 add_test(NAME cli_contract
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_contract.sh $<TARGET_FILE:slidelink> ${PROJECT_SOURCE_DIR}/cases)

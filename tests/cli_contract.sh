@@ -38,6 +38,8 @@ check "unreadable file exits 2" '[ $rc = 2 ] && [ ! -e "$tmp/bad.csv" ]'
 check "--set with a typo exits 2 naming the key" '[ $rc = 2 ] && grep -q beam.elemnts "$tmp/err" && [ ! -e "$tmp/bad.csv" ]'
 "$bin" run "$cases/fig04_deploy.json" --csv "$tmp/c.csv" --set formulation=consistent --set beam.elements=8 -q; rc=$?
 check "--set formulation=consistent beam.elements=8 runs" '[ $rc = 0 ] && [ -s "$tmp/c.csv" ]'
+"$bin" run "$cases/fig04_deploy.json" --csv "$tmp/e.csv" --error-estimate -q 2>"$tmp/err"; rc=$?
+check "--error-estimate reports time and discretisation error" '[ $rc = 0 ] && grep -q "time integration" "$tmp/err" && grep -q discretisation "$tmp/err"'
 "$bin" --bogus-option >/dev/null 2>&1; rc=$?
 check "bad command line exits 2" '[ $rc = 2 ]'
 "$bin" --help > "$tmp/help"; rc=$?

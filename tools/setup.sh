@@ -8,6 +8,7 @@ PACKAGES=(cmake ninja-build g++ libeigen3-dev nlohmann-json3-dev doctest-dev lib
 # Render stack (render/, issue 3).
 PACKAGES+=(libosmesa6-dev libimgui-dev libavcodec-dev libavformat-dev libswscale-dev libavutil-dev
            libpng-dev libstb-dev fonts-dejavu-core pkg-config)
+PACKAGES+=(libsundials-dev)  # CVODE baselines (sundials/, issue 4); -DSLIDELINK_SUNDIALS=OFF builds without
 
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -1,0 +1,175 @@
+// converge, estimate: converged references and error estimates (issue 4).
+// Also the start-up registration of the optional CVODE integrators, so that
+// every command (run --set solver.method=cvode_bdf, ...) can use them.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "app/commands.hpp"
+#include "core/atomic_file.hpp"
+#include "core/convergence.hpp"
+#include "core/load.hpp"
+#ifdef SLIDELINK_HAVE_SUNDIALS
+#include "sundials/cvode_integrator.hpp"
+#endif
+
+namespace slidelink::app {
+
+namespace {
+
+// Tight time integration for the mesh study, unless the user sets solver.*:
+// generalized-alpha at dt = 2.5e-5 s keeps the time error of the paper cases
+// below 1e-6 of the peak (bench/work_precision measures it) while its cost
+// stays linear in n; dopri5 at tight rtol would pay for the stable step of
+// the finest mesh.
+const char* const kTight[] = {"solver.method=generalized_alpha", "solver.dt=2.5e-5"};
+
+struct ConvergeArgs {
+  std::string case_path, csv;
+  std::vector<std::string> sets;
+  std::vector<int> elements{4, 8, 16, 32, 64};
+  bool as_is = false;
+};
+
+bool user_sets_solver(const std::vector<std::string>& sets) {
+  return std::any_of(sets.begin(), sets.end(), [](const std::string& s) { return s.rfind("solver.", 0) == 0; });
+}
+
+std::string fmt_e(double x) {
+  if (!std::isfinite(x)) return "-";
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3e", x);
+  return b;
+}
+std::string fmt_g(double x) {
+  if (!std::isfinite(x)) return "-";
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g", x);
+  return b;
+}
+
+int converge(const ConvergeArgs& a) {
+  const char* cmd = "slidelink converge";
+  if (a.elements.size() < 2) {
+    std::fprintf(stderr, "%s: error: --elements: need at least two element counts\n", cmd);
+    return bad_input;
+  }
+  for (size_t k = 0; k < a.elements.size(); ++k)
+    if (a.elements[k] < 1 || (k > 0 && a.elements[k] <= a.elements[k - 1])) {
+      std::fprintf(stderr, "%s: error: --elements: element counts must be >= 1 and increasing\n", cmd);
+      return bad_input;
+    }
+  std::vector<std::string> base;
+  const bool tight = !a.as_is && !user_sets_solver(a.sets);
+  if (tight) base.assign(std::begin(kTight), std::end(kTight));
+  base.insert(base.end(), a.sets.begin(), a.sets.end());
+  // Validate every level before the first run (bad input exits 2 at once).
+  Model first;
+  try {
+    for (int n : a.elements) {
+      auto s = base;
+      s.push_back("beam.elements=" + std::to_string(n));
+      const Model m = load_case(a.case_path, s);
+      if (n == a.elements.front()) first = m;
+    }
+  } catch (const LoadError& e) {
+    std::fprintf(stderr, "%s: error: %s\n", cmd, e.what());
+    return bad_input;
+  }
+  auto model_at = [&](int n) {
+    auto s = base;
+    s.push_back("beam.elements=" + std::to_string(n));
+    return load_case(a.case_path, s);
+  };
+  const MeshStudy st = mesh_study(model_at, a.elements, first.output_interval);
+  if (!st.ok) {
+    std::fprintf(stderr, "%s: %s (no CSV written)\n", cmd, st.failure.c_str());
+    return numerical_failure;
+  }
+  const double pk = st.peak > 0 ? st.peak : 1.0;
+  std::printf("%s: mesh convergence of the tip deflection (%s, %s, %s); reference n = %d, peak %.6g m\n",
+              first.name.c_str(), to_string(first.formulation), to_string(first.solver.method),
+              tight ? "tight: dt 2.5e-5 s" : "solver as set", a.elements.back(), st.peak);
+  std::printf("%6s %11s %10s %11s %8s %8s %11s %9s %9s\n", "n", "max_err[m]", "max/peak", "rms_err[m]",
+              "p_max", "p_rms", "richardson", "rich/true", "cpu_ms");
+  std::string csv =
+      "elements,max_error,max_error_over_peak,rms_error,diff_next_max,diff_next_rms,order_max,order_rms,"
+      "richardson_max,richardson_rms,cpu_ms\n";
+  for (const MeshLevel& lv : st.levels) {
+    const bool finest = lv.elements == a.elements.back();
+    std::printf("%6d %11s %10s %11s %8s %8s %11s %9s %9.1f\n", lv.elements,
+                finest ? "(ref)" : fmt_e(lv.vs_finest.max_abs).c_str(),
+                finest ? "" : fmt_e(lv.vs_finest.max_abs / pk).c_str(),
+                finest ? "" : fmt_e(lv.vs_finest.rms).c_str(), fmt_g(lv.order_max).c_str(),
+                fmt_g(lv.order_rms).c_str(), fmt_e(lv.richardson_max).c_str(),
+                finest ? "" : fmt_g(lv.richardson_max / lv.vs_finest.max_abs).c_str(), lv.trace.cpu_ms);
+    char row[512];
+    std::snprintf(row, sizeof row, "%d,%.10e,%.10e,%.10e,%.10e,%.10e,%.6g,%.6g,%.10e,%.10e,%.6g\n", lv.elements,
+                  lv.vs_finest.max_abs, lv.vs_finest.max_abs / pk, lv.vs_finest.rms, lv.diff_next_max,
+                  lv.diff_next_rms, lv.order_max, lv.order_rms, lv.richardson_max, lv.richardson_rms,
+                  lv.trace.cpu_ms);
+    csv += row;
+  }
+  std::printf("p_* : observed order from the differences of n, 2n, 4n;  richardson: estimated error of n from\n"
+              "      (n, 2n) with the order of (n/2, n, 2n); rich/true: that estimate over the error against n = %d\n",
+              a.elements.back());
+  std::printf("remaining error of n = %d (Richardson, order %s): max %s m (%s of peak), rms %s m\n",
+              a.elements.back(), fmt_g(st.order_last).c_str(), fmt_e(st.remaining_max).c_str(),
+              fmt_e(st.remaining_max / pk).c_str(), fmt_e(st.remaining_rms).c_str());
+  if (!a.csv.empty()) {
+    try {
+      AtomicFile f(a.csv);
+      std::fputs(csv.c_str(), f.get());
+      f.commit();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "%s: error: %s\n", cmd, e.what());
+      return io_error;
+    }
+  }
+  return ok;
+}
+
+int estimate(const std::string& path, const std::vector<std::string>& sets) {
+  Model m;
+  try {
+    m = load_case(path, sets);
+  } catch (const LoadError& e) {
+    std::fprintf(stderr, "slidelink estimate: error: %s\n", e.what());
+    return bad_input;
+  }
+  const ErrorEstimate e = estimate_errors(m);
+  std::printf("%s (%s, %s, n=%d)\n%s", m.name.c_str(), to_string(m.formulation), to_string(m.solver.method),
+              m.beam.elements, describe(e).c_str());
+  return e.ok ? ok : numerical_failure;
+}
+
+}  // namespace
+
+void register_converge_commands(CLI::App& app, int& exit_code) {
+#ifdef SLIDELINK_HAVE_SUNDIALS
+  register_sundials_integrators();  // before any case is loaded: the loader checks solver.method
+#endif
+  auto a = std::make_shared<ConvergeArgs>();
+  CLI::App* c = app.add_subcommand(
+      "converge", "mesh convergence: tip-deflection error of each n against the finest, observed order, "
+                  "Richardson estimate of the remaining error");
+  c->add_option("case", a->case_path, "case file (JSON)")->required();
+  c->add_option("--elements", a->elements, "increasing element counts (default 4,8,16,32,64)")->delimiter(',');
+  c->add_option("--set", a->sets, "override a scalar key (solver.* replaces the tight default solver)")->take_all();
+  c->add_option("--csv", a->csv, "also write the table as CSV");
+  c->add_flag("--as-is", a->as_is, "use the case's own solver settings instead of the tight default");
+  c->callback([a, &exit_code] { exit_code = converge(*a); });
+
+  auto e = std::make_shared<ConvergeArgs>();
+  CLI::App* s = app.add_subcommand(
+      "estimate", "estimated time-integration and discretisation error of one run (extra runs at dt/2, dt/4 or "
+                  "rtol/100, and at 2n, 4n)");
+  s->add_option("case", e->case_path, "case file (JSON)")->required();
+  s->add_option("--set", e->sets, "override a scalar key")->take_all();
+  s->callback([e, &exit_code] { exit_code = estimate(e->case_path, e->sets); });
+}
+
+}  // namespace slidelink::app

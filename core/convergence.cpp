@@ -1,0 +1,270 @@
+#include "core/convergence.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <limits>
+#include <stdexcept>
+
+#include "core/integrator.hpp"
+
+namespace slidelink {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+double cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
+double clamp_order(double p) { return std::isfinite(p) ? std::clamp(p, 0.5, 6.0) : kNaN; }
+
+bool is_adaptive(Method m) { return m != Method::generalized_alpha; }
+
+}  // namespace
+
+ErrorMetrics error_metrics(const std::vector<double>& a, const std::vector<double>& ref) {
+  if (a.size() != ref.size())
+    throw std::invalid_argument("error_metrics: traces differ in length (" + std::to_string(a.size()) +
+                                " vs " + std::to_string(ref.size()) + " samples)");
+  if (a.empty()) throw std::invalid_argument("error_metrics: empty trace");
+  ErrorMetrics e;
+  double ss = 0.0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    const double d = a[i] - ref[i];
+    e.max_abs = std::max(e.max_abs, std::abs(d));
+    e.peak_ref = std::max(e.peak_ref, std::abs(ref[i]));
+    ss += d * d;
+  }
+  e.rms = std::sqrt(ss / static_cast<double>(a.size()));
+  return e;
+}
+
+double observed_order(double e_coarse, double e_fine, double ratio) {
+  if (!(e_coarse > 0.0) || !(e_fine > 0.0) || !(ratio > 1.0) || !std::isfinite(e_coarse) ||
+      !std::isfinite(e_fine))
+    return kNaN;
+  return std::log(e_coarse / e_fine) / std::log(ratio);
+}
+
+double fitted_order(const std::vector<double>& h, const std::vector<double>& e) {
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  int k = 0;
+  for (size_t i = 0; i < std::min(h.size(), e.size()); ++i) {
+    if (!(e[i] > 0.0) || !(h[i] > 0.0) || !std::isfinite(e[i])) continue;
+    const double x = std::log(h[i]), y = std::log(e[i]);
+    sx += x, sy += y, sxx += x * x, sxy += x * y, ++k;
+  }
+  if (k < 2) return kNaN;
+  const double den = k * sxx - sx * sx;
+  return den > 0.0 ? (k * sxy - sx * sy) / den : kNaN;
+}
+
+double richardson_error_fine(double d, double p, double ratio) {
+  if (!std::isfinite(p) || !(p > 0.0)) return kNaN;
+  return d / (std::pow(ratio, p) - 1.0);
+}
+
+double richardson_error_coarse(double d, double p, double ratio) {
+  if (!std::isfinite(p) || !(p > 0.0)) return kNaN;
+  const double rp = std::pow(ratio, p);
+  return d * rp / (rp - 1.0);
+}
+
+std::vector<double> richardson_extrapolate(const std::vector<double>& coarse,
+                                           const std::vector<double>& fine, double p, double ratio) {
+  if (coarse.size() != fine.size()) throw std::invalid_argument("richardson_extrapolate: sizes differ");
+  const double c = 1.0 / (std::pow(ratio, p) - 1.0);
+  std::vector<double> out(fine.size());
+  for (size_t i = 0; i < fine.size(); ++i) out[i] = fine[i] + (fine[i] - coarse[i]) * c;
+  return out;
+}
+
+double TipTrace::peak() const {
+  double p = 0.0;
+  for (double w : tip) p = std::max(p, std::abs(w));
+  return p;
+}
+
+namespace {
+template <class Run>
+TipTrace trace_with(const Model& m, double interval, Run run) {
+  TipTrace tr;
+  const size_t n = static_cast<size_t>(std::floor(m.duration / interval + 1e-9)) + 1;
+  tr.t.reserve(n);
+  tr.tip.reserve(n);
+  const int tip = m.dofs - 2;
+  const double t0 = cpu_ms();
+  tr.result = run([&](const Sample& s) {
+    tr.t.push_back(s.t);
+    tr.tip.push_back((*s.q)[tip]);
+  });
+  tr.cpu_ms = cpu_ms() - t0;
+  return tr;
+}
+}  // namespace
+
+TipTrace tip_trace(const Model& m, double interval) {
+  return trace_with(m, interval, [&](const Observer& o) { return simulate(m, interval, o); });
+}
+
+TipTrace tip_trace(const Model& m, double interval, Integrator& integ) {
+  return trace_with(m, interval, [&](const Observer& o) { return simulate(m, interval, o, integ); });
+}
+
+Model with_elements(const Model& m, int n) {
+  Model r = m;
+  r.beam.elements = n;
+  compile(r);
+  return r;
+}
+
+MeshStudy mesh_study(const std::function<Model(int)>& model_at, const std::vector<int>& elements,
+                     double interval) {
+  MeshStudy st;
+  for (size_t k = 0; k < elements.size(); ++k)
+    if (k > 0 && elements[k] <= elements[k - 1])
+      throw std::invalid_argument("mesh_study: element counts must increase");
+  for (int n : elements) {
+    MeshLevel lv;
+    lv.elements = n;
+    lv.trace = tip_trace(model_at(n), interval);
+    if (!lv.trace.result.ok) {
+      st.ok = false;
+      st.failure = "n = " + std::to_string(n) + ": " + lv.trace.result.failure;
+      return st;
+    }
+    st.levels.push_back(std::move(lv));
+  }
+  auto& L = st.levels;
+  const size_t K = L.size();
+  if (K == 0) return st;
+  st.peak = L.back().trace.peak();
+  auto ratio = [&](size_t k) { return static_cast<double>(L[k + 1].elements) / L[k].elements; };
+  for (size_t k = 0; k < K; ++k) {
+    L[k].vs_finest = error_metrics(L[k].trace.tip, L.back().trace.tip);
+    if (k + 1 < K) {
+      const ErrorMetrics d = error_metrics(L[k].trace.tip, L[k + 1].trace.tip);
+      L[k].diff_next_max = d.max_abs;
+      L[k].diff_next_rms = d.rms;
+    }
+  }
+  for (size_t k = 0; k < K; ++k) {
+    L[k].order_max = L[k].order_rms = kNaN;
+    L[k].richardson_max = L[k].richardson_rms = kNaN;
+    if (k + 2 < K) {
+      L[k].order_max = observed_order(L[k].diff_next_max, L[k + 1].diff_next_max, ratio(k));
+      L[k].order_rms = observed_order(L[k].diff_next_rms, L[k + 1].diff_next_rms, ratio(k));
+    }
+  }
+  for (size_t k = 0; k + 1 < K; ++k) {
+    // Order from (previous, this, next) when there is a previous level.
+    const MeshLevel& src = k > 0 ? L[k - 1] : L[k];
+    L[k].richardson_max = richardson_error_coarse(L[k].diff_next_max, clamp_order(src.order_max), ratio(k));
+    L[k].richardson_rms = richardson_error_coarse(L[k].diff_next_rms, clamp_order(src.order_rms), ratio(k));
+  }
+  st.remaining_max = st.remaining_rms = st.order_last = kNaN;
+  if (K >= 3) {
+    st.order_last = clamp_order(L[K - 3].order_max);
+    st.remaining_max = richardson_error_fine(L[K - 2].diff_next_max, st.order_last, ratio(K - 2));
+    st.remaining_rms = richardson_error_fine(L[K - 2].diff_next_rms, clamp_order(L[K - 3].order_rms), ratio(K - 2));
+  }
+  return st;
+}
+
+ErrorEstimate estimate_errors(const Model& m) {
+  ErrorEstimate e;
+  const double dt_out = m.output_interval;
+  const TipTrace run = tip_trace(m, dt_out);
+  e.run_cpu_ms = run.cpu_ms;
+  if (!run.result.ok) {
+    e.ok = false;
+    e.failure = "the run itself: " + run.result.failure;
+    return e;
+  }
+  e.peak = run.peak();
+  auto extra = [&](const Model& v, const char* what, TipTrace& out) {
+    out = tip_trace(v, dt_out);
+    e.estimate_cpu_ms += out.cpu_ms;
+    if (!out.result.ok) {
+      e.ok = false;
+      e.failure = std::string(what) + ": " + out.result.failure;
+    }
+    return out.result.ok;
+  };
+
+  // Time integration at the same n.
+  char buf[160];
+  if (!is_adaptive(m.solver.method)) {
+    Model h2 = m, h4 = m;
+    h2.solver.dt = m.solver.dt / 2;
+    h4.solver.dt = m.solver.dt / 4;
+    TipTrace a, b;
+    if (!extra(h2, "time estimate at dt/2", a) || !extra(h4, "time estimate at dt/4", b)) return e;
+    const ErrorMetrics d1 = error_metrics(run.tip, a.tip), d2 = error_metrics(a.tip, b.tip);
+    e.time_order = observed_order(d1.max_abs, d2.max_abs, 2.0);
+    const double p = clamp_order(e.time_order);
+    const double p_use = std::isfinite(p) ? p : 2.0;  // identical traces: nominal order
+    e.time_max = richardson_error_coarse(d1.max_abs, p_use);
+    e.time_rms = richardson_error_coarse(d1.rms, p_use);
+    std::snprintf(buf, sizeof buf, "Richardson from dt, dt/2, dt/4 (dt = %g s)", m.solver.dt);
+  } else {
+    Model tight = m;
+    tight.solver.rtol = m.solver.rtol / 100;
+    tight.solver.atol = m.solver.atol / 100;
+    TipTrace a;
+    if (!extra(tight, "time estimate at rtol/100", a)) return e;
+    const ErrorMetrics d = error_metrics(run.tip, a.tip);
+    e.time_order = kNaN;
+    e.time_max = d.max_abs;
+    e.time_rms = d.rms;
+    std::snprintf(buf, sizeof buf, "against rtol/100, atol/100 (rtol = %g, atol = %g)", m.solver.rtol,
+                  m.solver.atol);
+  }
+  e.time_method = buf;
+
+  // Discretisation: same solver settings at 2n and 4n.
+  TipTrace s2, s4;
+  const int n = m.beam.elements;
+  if (!extra(with_elements(m, 2 * n), "space estimate at 2n", s2) ||
+      !extra(with_elements(m, 4 * n), "space estimate at 4n", s4))
+    return e;
+  const ErrorMetrics d1 = error_metrics(run.tip, s2.tip), d2 = error_metrics(s2.tip, s4.tip);
+  e.space_order = observed_order(d1.max_abs, d2.max_abs, 2.0);
+  const double p = clamp_order(e.space_order);
+  const double p_use = std::isfinite(p) ? p : 4.0;  // identical traces: Hermite cubic nominal
+  e.space_max = richardson_error_coarse(d1.max_abs, p_use);
+  const double p_rms = clamp_order(observed_order(d1.rms, d2.rms, 2.0));
+  e.space_rms = richardson_error_coarse(d1.rms, std::isfinite(p_rms) ? p_rms : p_use);
+  return e;
+}
+
+std::string describe(const ErrorEstimate& e) {
+  auto order = [](double p) {
+    if (!std::isfinite(p)) return std::string("-");
+    char b[24];
+    std::snprintf(b, sizeof b, "%.3g", p);
+    return std::string(b);
+  };
+  char buf[768];
+  if (!e.ok) {
+    std::snprintf(buf, sizeof buf, "error estimate failed: %s\n", e.failure.c_str());
+    return buf;
+  }
+  const double pk = e.peak > 0 ? e.peak : 1.0;
+  std::snprintf(buf, sizeof buf,
+                "error estimate (peak |tip| %.6g m):\n"
+                "  time integration  max %.3e m (%.3e of peak), rms %.3e m; observed order %s; %s\n"
+                "  discretisation    max %.3e m (%.3e of peak), rms %.3e m; observed order %s (n, 2n, 4n)\n"
+                "  cost: run %.3g ms CPU, estimate %.3g ms CPU (%.1fx)\n",
+                e.peak, e.time_max, e.time_max / pk, e.time_rms, order(e.time_order).c_str(), e.time_method.c_str(),
+                e.space_max, e.space_max / pk, e.space_rms, order(e.space_order).c_str(), e.run_cpu_ms,
+                e.estimate_cpu_ms, e.run_cpu_ms > 0 ? e.estimate_cpu_ms / e.run_cpu_ms : 0.0);
+  return buf;
+}
+
+}  // namespace slidelink

@@ -1,0 +1,33 @@
+# sundials: SUNDIALS CVODE (BDF and Adams) behind slidelink::Integrator, the
+# library baseline for the work-precision benchmark. Debian package:
+# libsundials-dev (SUNDIALS 6.4 on Debian 12; the SUNContext API needs >= 6).
+# Added after app/ so it can hand its integrators to the slidelink executable.
+if(NOT SLIDELINK_SUNDIALS)
+  return()
+endif()
+# Plain find_library: Debian's SUNDIALSConfig.cmake drags in MPI, hypre and PETSc targets.
+find_path(SUNDIALS_INCLUDE_DIR cvode/cvode.h)
+find_library(SUNDIALS_CVODE_LIB sundials_cvode)
+find_library(SUNDIALS_NVECSERIAL_LIB sundials_nvecserial)
+find_library(SUNDIALS_SUNMATRIXDENSE_LIB sundials_sunmatrixdense)
+find_library(SUNDIALS_SUNLINSOLDENSE_LIB sundials_sunlinsoldense)
+if(NOT SUNDIALS_INCLUDE_DIR OR NOT SUNDIALS_CVODE_LIB OR NOT SUNDIALS_NVECSERIAL_LIB
+   OR NOT SUNDIALS_SUNMATRIXDENSE_LIB OR NOT SUNDIALS_SUNLINSOLDENSE_LIB)
+  message(WARNING "SUNDIALS CVODE not found (apt-get install libsundials-dev): building without "
+                  "cvode_bdf/cvode_adams. Configure with -DSLIDELINK_SUNDIALS=OFF to silence this.")
+  return()
+endif()
+
+add_library(slidelink_sundials STATIC cvode_integrator.cpp)
+target_include_directories(slidelink_sundials PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(slidelink_sundials SYSTEM PRIVATE ${SUNDIALS_INCLUDE_DIR})
+target_link_libraries(slidelink_sundials
+  PUBLIC slidelink_core
+  PRIVATE ${SUNDIALS_CVODE_LIB} ${SUNDIALS_SUNLINSOLDENSE_LIB} ${SUNDIALS_SUNMATRIXDENSE_LIB}
+          ${SUNDIALS_NVECSERIAL_LIB})
+target_compile_definitions(slidelink_sundials INTERFACE SLIDELINK_HAVE_SUNDIALS)
+
+# The executable registers cvode_bdf/cvode_adams at start-up (app/cmd_converge.cpp).
+if(TARGET slidelink)
+  target_link_libraries(slidelink PRIVATE slidelink_sundials)
+endif()

@@ -1,0 +1,66 @@
+// CVODE baselines (sundials/): agreement with dopri5 and energy conservation.
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include "core/convergence.hpp"
+#include "core/assemble.hpp"
+#include "sundials/cvode_integrator.hpp"
+#include "tests/support.hpp"
+
+using namespace slidelink;
+
+namespace {
+struct Registered {
+  Registered() { register_sundials_integrators(); }
+} registered;
+}  // namespace
+
+TEST_CASE("cvode_bdf and cvode_adams agree with dopri5 on fig04 (rtol 1e-9 vs 1e-10: max difference < 1e-6 of peak)") {
+  const std::string path = test::repo_path("cases/fig04_deploy.json");
+  const TipTrace ref = tip_trace(load_case(path, {"solver.method=dopri5", "solver.rtol=1e-10", "solver.atol=1e-13"}), 0.005);
+  REQUIRE(ref.result.ok);
+  for (std::string method : {"cvode_bdf", "cvode_adams"}) {
+    const Model m = load_case(path, {"solver.method=" + method, "solver.rtol=1e-9", "solver.atol=1e-12"});
+    const TipTrace tr = tip_trace(m, 0.005);
+    REQUIRE(tr.result.ok);
+    REQUIRE(tr.tip.size() == ref.tip.size());
+    const double rel = error_metrics(tr.tip, ref.tip).max_abs / ref.peak();
+    INFO(method << ": " << tr.result.stats.steps << " steps, max difference / peak = " << rel);
+    CHECK(rel < 1e-6);
+    CHECK(tr.result.stats.segments == static_cast<int>(m.mesh_events.size()) + 1);
+  }
+}
+
+TEST_CASE("cvode free vibration at fixed length: energy conserved (rtol 1e-10: drift < 1e-6 over 2 s)") {
+  for (std::string form : {"paper", "consistent"})
+    for (std::string method : {"cvode_bdf", "cvode_adams"}) {
+      const Model m = test::model_of(test::held_case(2.0), {"formulation=" + form, "duration=2", "solver.method=" + method,
+                                                            "solver.rtol=1e-10", "solver.atol=1e-13", "beam.end_mass=1.5"});
+      const test::Trace tr = test::run_trace(m, 0.01, true);
+      REQUIRE(tr.result.ok);
+      double drift = 0;
+      for (double e : tr.energy) drift = std::max(drift, std::abs(e / tr.energy.front() - 1));
+      INFO(form << " " << method << " drift " << drift);
+      CHECK(tr.energy.front() > 0.0);
+      CHECK(drift < 1e-6);
+    }
+}
+
+TEST_CASE("cvode: a case naming cvode_bdf loads once registered, and a step never passes the segment end") {
+  const Model m = load_case(test::repo_path("cases/fig04_deploy.json"), {"solver.method=cvode_bdf"});
+  auto integ = make_integrator(m);
+  State s = initial_state(m);
+  const double t_end = m.mesh_events.empty() ? 0.5 : m.mesh_events.front();
+  REQUIRE(integ->begin_segment(s, t_end).ok);
+  int steps = 0;
+  while (s.t < t_end && steps < 100000) {
+    REQUIRE(integ->step(s).ok);
+    CHECK(s.t <= t_end);
+    ++steps;
+  }
+  CHECK(s.t == t_end);
+  Eigen::VectorXd q = s.q, qd = s.qd;
+  integ->interpolate(s.t, q, qd);
+  CHECK((q - s.q).norm() <= 1e-12 * s.q.norm());
+}
