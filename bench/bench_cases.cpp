@@ -7,16 +7,9 @@
 #include <string>
 #include <vector>
 
+#include "core/convergence.hpp"
 #include "core/load.hpp"
 #include "core/simulate.hpp"
-
-namespace {
-double cpu_ms() {
-  timespec ts;
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
-}  // namespace
 
 int main(int argc, char** argv) {
   std::string dir = "cases";
@@ -42,11 +35,11 @@ int main(int argc, char** argv) {
         slidelink::RunResult r;
         double sink = 0;
         for (int k = 0; k < (std::string(method) == "dopri5" ? std::max(3, repeat / 5) : repeat); ++k) {
-          const double t0 = cpu_ms();
+          const double t0 = slidelink::cpu_ms();
           // Same work as `slidelink run` minus formatting: the tip at every output time.
           r = slidelink::simulate(m, m.output_interval,
                                   [&](const slidelink::Sample& s) { sink += (*s.q)[m.dofs - 2]; });
-          t.push_back(cpu_ms() - t0);
+          t.push_back(slidelink::cpu_ms() - t0);
         }
         std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
         const double med = t[t.size() / 2];

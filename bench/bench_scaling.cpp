@@ -8,37 +8,24 @@
 #include <string>
 #include <vector>
 
+#include "core/convergence.hpp"
 #include "core/load.hpp"
 #include "core/simulate.hpp"
 
 namespace {
-double cpu_ms() {
-  timespec ts;
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
 // Median CPU ms of `repeat` runs.
 double time_run(const slidelink::Model& m, int repeat, long* steps) {
   std::vector<double> t;
   for (int k = 0; k < repeat; ++k) {
-    const double t0 = cpu_ms();
+    const double t0 = slidelink::cpu_ms();
     const slidelink::RunResult r = slidelink::simulate(m, m.output_interval, {});
-    t.push_back(cpu_ms() - t0);
+    t.push_back(slidelink::cpu_ms() - t0);
     *steps = r.stats.steps;
   }
   std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
   return t[t.size() / 2];
 }
-// Least-squares slope of log y against log x.
-double slope(const std::vector<double>& x, const std::vector<double>& y) {
-  double sx = 0, sy = 0, sxx = 0, sxy = 0;
-  const double n = static_cast<double>(x.size());
-  for (size_t i = 0; i < x.size(); ++i) {
-    const double a = std::log(x[i]), b = std::log(y[i]);
-    sx += a, sy += b, sxx += a * a, sxy += a * b;
-  }
-  return (n * sxy - sx * sy) / (n * sxx - sx * sx);
-}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -62,12 +49,12 @@ int main(int argc, char** argv) {
     ns.push_back(n);
     costs.push_back(ms / m.duration);
   }
-  std::printf("exponent of CPU time per simulated second against n (4..256): %.3f\n", slope(ns, costs));
+  std::printf("exponent of CPU time per simulated second against n (4..256): %.3f\n", slidelink::fitted_order(ns, costs));
   std::vector<double> n4, n64;
   for (int k = 0; k < 4; ++k) n4.push_back(costs[k]);
   std::printf("exponent for n = 4..32: %.3f, n = 32..256: %.3f\n",
-              slope({4, 8, 16, 32}, n4),
-              slope({32, 64, 128, 256}, {costs[3], costs[4], costs[5], costs[6]}));
+              slidelink::fitted_order({4, 8, 16, 32}, n4),
+              slidelink::fitted_order({32, 64, 128, 256}, {costs[3], costs[4], costs[5], costs[6]}));
 
   // Against duration: a held beam spinning steadily, 1 to 16 s.
   std::printf("\n%8s %10s %10s\n", "T_s", "steps", "cpu_ms");
@@ -82,6 +69,6 @@ int main(int argc, char** argv) {
     Ts.push_back(T);
     ts.push_back(ms);
   }
-  std::printf("exponent of CPU time against simulated duration (n = 16): %.3f\n", slope(Ts, ts));
+  std::printf("exponent of CPU time against simulated duration (n = 16): %.3f\n", slidelink::fitted_order(Ts, ts));
   return 0;
 }

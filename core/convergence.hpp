@@ -28,6 +28,9 @@ struct ErrorMetrics {
 };
 // Samples compared index by index; throws std::invalid_argument on a size
 // mismatch or an empty trace.
+// CPU time of this process (CLOCK_PROCESS_CPUTIME_ID). [ms]
+double cpu_ms();
+
 ErrorMetrics error_metrics(const std::vector<double>& a, const std::vector<double>& ref);
 
 // Order p from errors e_coarse at step h and e_fine at h / ratio:
