@@ -46,7 +46,7 @@ bool load(const char* cmd, const std::string& path, const std::vector<std::strin
 }
 
 struct RenderArgs {
-  std::string case_path, mp4, png_dir, size = "1280x720", preset = "veryfast";
+  std::string case_path, mp4, png_dir, size = "1280x720", preset = "superfast";
   std::vector<std::string> sets;
   int fps = 30, crf = 20;
   double magnify = 0.0;

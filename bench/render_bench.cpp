@@ -71,7 +71,7 @@ def draw(k):
                  (d["name"], d["t"][k], f["L"], d["tipmm"][k], f["tr"]))
 t0 = time.perf_counter()
 if mode == "mp4":
-    w = FFMpegWriter(fps=d["fps"], codec="libx264", extra_args=["-preset", "veryfast", "-pix_fmt", "yuv420p"])
+    w = FFMpegWriter(fps=d["fps"], codec="libx264", extra_args=["-preset", "superfast", "-pix_fmt", "yuv420p"])
     with w.saving(fig, out, dpi=100):
         for k in range(len(frames)):
             draw(k); w.grab_frame(facecolor=fig.get_facecolor())
@@ -161,7 +161,7 @@ int main(int argc, char** argv) {
   int W = 1280, H = 720, fps = 30;
   long max_frames = -1;
   bool mpl = true;
-  std::string preset = "veryfast";
+  std::string preset = "superfast";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--frames" && i + 1 < argc) max_frames = std::atol(argv[++i]);
