@@ -21,3 +21,8 @@ add_test(NAME cli_contract
 if(SLIDELINK_RENDER AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt)
   add_subdirectory(render)
 endif()
+
+# ctest splits test names at ';' and the halves then match no doctest case
+# (they pass while running nothing): keep ';' out of test case names.
+add_test(NAME doctest_names_have_no_semicolon
+         COMMAND sh -c "! $<TARGET_FILE:core_tests> --list-test-cases | grep -q ';'")

@@ -40,7 +40,7 @@ TEST_CASE("Richardson on u(h) = u* + C h^p: extrapolated value and both error es
   CHECK(std::isnan(richardson_error_fine(d, std::nan(""), r)));
 }
 
-TEST_CASE("error metrics: max, rms and peak of a known difference; size mismatch throws") {
+TEST_CASE("error metrics: max, rms and peak of a known difference, and a size mismatch throws") {
   const ErrorMetrics e = error_metrics({1.0, 2.0, 3.0, 4.0}, {1.0, 1.0, 5.0, 4.0});
   CHECK(e.max_abs == 2.0);
   CHECK(e.rms == doctest::Approx(std::sqrt(5.0 / 4.0)));

@@ -11,7 +11,7 @@
 
 using namespace slidelink;
 
-TEST_CASE("fixed length, fixed hub: energy is conserved (gen-alpha rho_inf=1: rel 1e-9; dopri5: rel 1e-6)") {
+TEST_CASE("fixed length, fixed hub: energy is conserved (gen-alpha rho_inf=1: rel 1e-9, dopri5: rel 1e-6)") {
   for (std::string form : {"paper", "consistent"})
     for (double L : {1.8, 2.0}) {
       for (std::string method : {"generalized_alpha", "dopri5"}) {
