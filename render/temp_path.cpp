@@ -22,6 +22,11 @@ TempPath::TempPath(std::string final_path, const std::string& suffix) : final_(s
   name.append(p.filename().string()).append(".part").append(std::to_string(::getpid()));
   name.append("_").append(std::to_string(counter++)).append(suffix);
   temp_ = (p.parent_path() / name).string();
+  // Like the CSV writer: the target's directory is created when missing.
+  if (p.has_parent_path()) {
+    std::error_code ec;
+    fs::create_directories(p.parent_path(), ec);
+  }
 }
 
 TempPath::~TempPath() {

@@ -125,10 +125,12 @@ TEST_SUITE("writers") {
 
   TEST_CASE("a PNG that cannot be written leaves no file") {
     TempDir dir("pngfail");
-    const std::string path = (dir.path / "missing_dir" / "a.png").string();
+    // Missing directories are created, so block the path with a plain file.
+    std::ofstream(dir.path / "blocker") << "x";
+    const std::string path = (dir.path / "blocker" / "a.png").string();
     CHECK_THROWS_AS(write_png(path, flat(8, 8, {1, 2, 3, 255})), RenderError);
     CHECK(!std::filesystem::exists(path));
-    CHECK(dir.entries() == 0);
+    CHECK(dir.entries() == 1);  // only the blocker: no temporary left
   }
 
   TEST_CASE("PNG frame sequence: numbered files, removed when the render fails") {
