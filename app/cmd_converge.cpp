@@ -134,12 +134,8 @@ int converge(const ConvergeArgs& a) {
 
 int estimate(const std::string& path, const std::vector<std::string>& sets) {
   Model m;
-  try {
-    m = load_case(path, sets);
-  } catch (const LoadError& e) {
-    std::fprintf(stderr, "slidelink estimate: error: %s\n", e.what());
-    return bad_input;
-  }
+  int code = ok;
+  if (!load("slidelink estimate", path, sets, m, code)) return code;
   const ErrorEstimate e = estimate_errors(m);
   std::printf("%s (%s, %s, n=%d)\n%s", m.name.c_str(), to_string(m.formulation), to_string(m.solver.method),
               m.beam.elements, describe(e).c_str());

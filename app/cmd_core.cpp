@@ -24,12 +24,8 @@ struct RunArgs {
 
 int run(const RunArgs& a) {
   Model m;
-  try {
-    m = load_case(a.case_path, a.sets);
-  } catch (const LoadError& e) {
-    std::fprintf(stderr, "slidelink: error: %s\n", e.what());
-    return bad_input;
-  }
+  int code = ok;
+  if (!load("slidelink run", a.case_path, a.sets, m, code)) return code;
   const std::string out = a.csv.empty() ? "out/" + m.name + ".csv" : a.csv;
   CsvTrace trace(m);
   const auto t0 = std::chrono::steady_clock::now();
@@ -67,12 +63,8 @@ int run(const RunArgs& a) {
 
 int info(const std::string& path, const std::vector<std::string>& sets) {
   Model m;
-  try {
-    m = load_case(path, sets);
-  } catch (const LoadError& e) {
-    std::fprintf(stderr, "slidelink: error: %s\n", e.what());
-    return bad_input;
-  }
+  int code = ok;
+  if (!load("slidelink info", path, sets, m, code)) return code;
   const double L0 = evaluate(m.slide, 0.0).q;
   const MeshStatus s = mesh_status(m, L0);
   std::printf("case         %s\n", m.name.c_str());

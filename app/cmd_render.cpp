@@ -34,17 +34,6 @@ int fail(const char* cmd, const std::string& msg, int code) {
   return code;
 }
 
-// Loads a case: LoadError -> exit 2.
-bool load(const char* cmd, const std::string& path, const std::vector<std::string>& sets, Model& m, int& code) {
-  try {
-    m = load_case(path, sets);
-    return true;
-  } catch (const LoadError& e) {
-    code = fail(cmd, e.what(), bad_input);
-    return false;
-  }
-}
-
 struct RenderArgs {
   std::string case_path, mp4, png_dir, size = "1280x720", preset = "superfast";
   std::vector<std::string> sets;

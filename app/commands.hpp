@@ -2,11 +2,30 @@
 // Subcommands of the slidelink executable, grouped by the library they need.
 
 #include <CLI/CLI.hpp>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "core/load.hpp"
 
 namespace slidelink::app {
 
 // Exit statuses shared by every command.
 enum Exit : int { ok = 0, io_error = 1, bad_input = 2, numerical_failure = 3 };
+
+// Loads a case for command `cmd`; a LoadError is printed (it names the key)
+// and sets `code` to bad_input.
+inline bool load(const char* cmd, const std::string& path, const std::vector<std::string>& sets,
+                 Model& m, int& code) {
+  try {
+    m = load_case(path, sets);
+    return true;
+  } catch (const LoadError& e) {
+    std::fprintf(stderr, "%s: error: %s\n", cmd, e.what());
+    code = bad_input;
+    return false;
+  }
+}
 
 void register_core_commands(CLI::App& app, int& exit_code);    // run, info
 void register_render_commands(CLI::App& app, int& exit_code);  // render, plot, contact-sheet
