@@ -30,7 +30,7 @@ bool parse_size(const std::string& s, int& w, int& h) {
 }
 
 int fail(const char* cmd, const std::string& msg, int code) {
-  std::fprintf(stderr, "slidelink %s: error: %s\n", cmd, msg.c_str());
+  std::fprintf(stderr, "%s: error: %s\n", cmd, msg.c_str());
   return code;
 }
 
@@ -43,7 +43,7 @@ struct RenderArgs {
 };
 
 int cmd_render(const RenderArgs& a) {
-  const char* cmd = "render";
+  const char* cmd = "slidelink render";
   int w = 0, h = 0;
   if (!parse_size(a.size, w, h)) return fail(cmd, "--size '" + a.size + "': expected WxH, 16..8192", bad_input);
   if (!a.mp4.empty() && (w % 2 || h % 2))
@@ -87,7 +87,7 @@ struct SheetArgs {
 };
 
 int cmd_sheet(const SheetArgs& a) {
-  const char* cmd = "contact-sheet";
+  const char* cmd = "slidelink contact-sheet";
   ContactSheetOptions o;
   if (!parse_size(a.tile, o.tile_width, o.tile_height))
     return fail(cmd, "--tile '" + a.tile + "': expected WxH, 16..8192", bad_input);
@@ -150,7 +150,7 @@ bool parse_series(const std::vector<std::string>& args, std::vector<SeriesSpec>&
 }
 
 int cmd_plot(const PlotArgs& a, const std::vector<std::string>& extras) {
-  const char* cmd = "plot";
+  const char* cmd = "slidelink plot";
   PlotOptions po;
   if (!parse_size(a.size, po.width, po.height)) return fail(cmd, "--size '" + a.size + "': expected WxH", bad_input);
   if (a.png.empty()) return fail(cmd, "--png FILE is required", bad_input);
