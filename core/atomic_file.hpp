@@ -1,27 +1,46 @@
 #pragma once
-// A file that appears complete or not at all: written under a temporary name
-// in the target's directory and renamed over the target on commit().
+// Files that appear complete or not at all: written under a temporary name in
+// the target's directory (created when missing), renamed over the target on
+// commit(), removed otherwise.
 
 #include <cstdio>
 #include <string>
 
 namespace slidelink {
 
+// The temporary name and its fate, for writers that open the file themselves
+// (libpng, libavformat). `suffix` keeps an extension some writers look at.
+class AtomicPath {
+ public:
+  explicit AtomicPath(std::string final_path, const std::string& suffix = ".tmp");
+  ~AtomicPath();  // removes the temporary unless committed
+  AtomicPath(const AtomicPath&) = delete;
+  AtomicPath& operator=(const AtomicPath&) = delete;
+
+  const std::string& temp() const { return temp_; }
+  const std::string& final_path() const { return final_; }
+  void commit();  // rename temp -> final; throws std::runtime_error
+
+ private:
+  std::string final_, temp_;
+  bool committed_ = false;
+};
+
+// An AtomicPath opened as a stdio stream.
 class AtomicFile {
  public:
   explicit AtomicFile(std::string path);  // throws std::runtime_error if it cannot open
-  ~AtomicFile();                          // removes the temporary unless committed
+  ~AtomicFile();
   AtomicFile(const AtomicFile&) = delete;
   AtomicFile& operator=(const AtomicFile&) = delete;
 
   std::FILE* get() const { return f_; }
-  const std::string& temp_path() const { return tmp_; }
+  const std::string& temp_path() const { return path_.temp(); }
   void commit();  // flush, close, rename; throws on failure
 
  private:
-  std::string path_, tmp_;
+  AtomicPath path_;
   std::FILE* f_ = nullptr;
-  bool done_ = false;
 };
 
 }  // namespace slidelink

@@ -26,11 +26,11 @@ struct ErrorMetrics {
   double rms = 0.0;       // sqrt(mean_k (a_k - ref_k)^2) [m]
   double peak_ref = 0.0;  // max_k |ref_k| [m]
 };
-// Samples compared index by index; throws std::invalid_argument on a size
-// mismatch or an empty trace.
 // CPU time of this process (CLOCK_PROCESS_CPUTIME_ID). [ms]
 double cpu_ms();
 
+// Samples compared index by index; throws std::invalid_argument on a size
+// mismatch or an empty trace.
 ErrorMetrics error_metrics(const std::vector<double>& a, const std::vector<double>& ref);
 
 // Order p from errors e_coarse at step h and e_fine at h / ratio:

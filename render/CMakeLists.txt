@@ -12,7 +12,7 @@ pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
 pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
 
 add_library(slidelink_render STATIC
-  image.cpp temp_path.cpp canvas.cpp png_io.cpp png_sequence.cpp mp4_sink.cpp yuv.cpp
+  image.cpp canvas.cpp png_io.cpp png_sequence.cpp mp4_sink.cpp yuv.cpp
   run_record.cpp scene.cpp animation.cpp plot.cpp contact_sheet.cpp)
 target_include_directories(slidelink_render PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(slidelink_render PRIVATE

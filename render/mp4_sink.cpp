@@ -106,7 +106,7 @@ class Mp4Sink final : public FrameSink {
     check(av_write_trailer(fmt_), "writing trailer");
     check(avio_closep(&fmt_->pb), "closing " + tmp_.final_path());
     release();
-    tmp_.commit();
+    commit_or_throw(tmp_);
   }
 
  private:
@@ -138,7 +138,7 @@ class Mp4Sink final : public FrameSink {
     }
   }
 
-  TempPath tmp_;  // first member: the temporary is removed after the file is closed
+  AtomicPath tmp_;  // first member: the temporary is removed after the file is closed
   Mp4Options opt_;
   const AVCodec* codec_ = nullptr;
   AVFormatContext* fmt_ = nullptr;

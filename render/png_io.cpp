@@ -80,7 +80,7 @@ bool read_rows(std::FILE* f, Image& img, std::string& err) {
 
 void write_png(const std::string& path, const Image& img) {
   if (img.width <= 0 || img.height <= 0) throw RenderError("write_png: empty image");
-  TempPath tmp(path, ".png");
+  AtomicPath tmp(path, ".png");
   std::string err = "unknown libpng error";
   std::vector<std::uint8_t> rgb(static_cast<std::size_t>(img.width) * 3);  // one row, RGB
   {
@@ -91,7 +91,7 @@ void write_png(const std::string& path, const Image& img) {
     f.f = nullptr;
     if (rc != 0) throw RenderError("writing " + path + ": " + std::strerror(errno));
   }
-  tmp.commit();
+  commit_or_throw(tmp);
 }
 
 Image read_png(const std::string& path) {

@@ -1,27 +1,19 @@
 #pragma once
-// Output files appear complete or not at all: write to a temporary name in
-// the target's directory (so the rename is atomic), rename on commit, remove
-// the temporary otherwise.
+// Render's writers use core's AtomicPath (temporary name in the target's
+// directory, rename on commit); this reports a failed rename as a RenderError
+// like every other render failure.
 
-#include <string>
+#include "core/atomic_file.hpp"
+#include "render/image.hpp"
 
 namespace slidelink::render {
 
-class TempPath {
- public:
-  // `suffix` keeps an extension on the temporary (some writers look at it).
-  explicit TempPath(std::string final_path, const std::string& suffix = ".tmp");
-  ~TempPath();
-  TempPath(const TempPath&) = delete;
-  TempPath& operator=(const TempPath&) = delete;
-
-  const std::string& temp() const { return temp_; }
-  const std::string& final_path() const { return final_; }
-  void commit();  // rename temp -> final; throws RenderError on failure
-
- private:
-  std::string final_, temp_;
-  bool committed_ = false;
-};
+inline void commit_or_throw(AtomicPath& p) {
+  try {
+    p.commit();
+  } catch (const std::runtime_error& e) {
+    throw RenderError(e.what());
+  }
+}
 
 }  // namespace slidelink::render
