@@ -28,13 +28,13 @@ int main(int argc, char** argv) {
               "rejected", "median_ms", "us/step");
   for (const auto& p : cases)
     for (const char* form : {"paper", "consistent"})
-      for (const char* method : {"generalized_alpha", "dopri5"}) {
+      for (const char* method : {"generalized_alpha", "dopri5", "radau5"}) {
         const slidelink::Model m = slidelink::load_case(
             p.string(), {std::string("formulation=") + form, std::string("solver.method=") + method});
         std::vector<double> t;
         slidelink::RunResult r;
         double sink = 0;
-        for (int k = 0; k < (std::string(method) == "dopri5" ? std::max(3, repeat / 5) : repeat); ++k) {
+        for (int k = 0; k < (std::string(method) == "generalized_alpha" ? repeat : std::max(3, repeat / 5)); ++k) {
           const double t0 = slidelink::cpu_ms();
           // Same work as `slidelink run` minus formatting: the tip at every output time.
           r = slidelink::simulate(m, m.output_interval,

@@ -1,10 +1,13 @@
 // Work-precision benchmark (issue 4): CPU time against tip-deflection error
 // for every integrator over a sweep of step sizes (generalized_alpha) or
-// tolerances (dopri5, cvode_bdf, cvode_adams), per case and per variant.
+// tolerances (dopri5, radau5, cvode_bdf, cvode_adams), per case and per variant.
 //
 //   time error:  against a tight reference at the same n
 //                (dopri5, rtol 1e-12, atol 1e-15; cross-checked by cvode_bdf
-//                at rtol 1e-11 when built: "ref_check" in the output)
+//                at rtol 1e-11 when built: "ref_check" in the output) -- or,
+//                when the case is linear time-invariant (fixed length, joints
+//                held: core/modal.hpp), the exact solution by modal
+//                superposition (stderr and the summary note say which)
 //   total error: against an n-converged reference (generalized_alpha at
 //                --ref-elements, default 64, dt --ref-dt, default 1e-5 s)
 //   CPU time:    CLOCK_PROCESS_CPUTIME_ID, median of repeated runs (7 below
@@ -31,6 +34,7 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -39,6 +43,7 @@
 #include "core/convergence.hpp"
 #include "core/integrator.hpp"
 #include "core/load.hpp"
+#include "core/modal.hpp"
 #include "core/simulate.hpp"
 #ifdef SLIDELINK_HAVE_SUNDIALS
 #include "sundials/cvode_integrator.hpp"
@@ -208,6 +213,7 @@ std::string fmt(double x, const char* f = "%.3g") {
 
 struct CaseResult {
   std::string name, variant;
+  std::string default_curve;  // the curve of the case's own solver.method (the default unless set)
   double peak = 0, ref_check = kNaN, ref_ms = 0;
   std::string note;
   std::vector<Point> points;
@@ -261,7 +267,7 @@ int main(int argc, char** argv) {
     }
   fs::create_directories(a.out);
 
-  std::vector<std::string> methods = {"generalized_alpha", "dopri5"};
+  std::vector<std::string> methods = {"generalized_alpha", "dopri5", "radau5"};
   if (has_integrator(Method::cvode_bdf)) methods.push_back("cvode_bdf");
   if (has_integrator(Method::cvode_adams)) methods.push_back("cvode_adams");
   const std::vector<double> rtols = {1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11};
@@ -274,13 +280,27 @@ int main(int argc, char** argv) {
       const Model base = load_or_exit(path, sets);
       CaseResult cr;
       cr.name = base.name, cr.variant = label;
+      cr.default_curve = base.solver.method == Method::generalized_alpha
+                             ? "generalized_alpha rho_inf=" + fmt(base.solver.rho_inf, "%g")
+                             : to_string(base.solver.method);
       std::fprintf(stderr, "== %s [%s] (n=%d, %s, %g s)\n", base.name.c_str(), label.c_str(),
                    base.beam.elements, to_string(base.formulation), base.duration);
-      // Time reference at the same n.
-      Model ref_m = base;
-      ref_m.solver.method = Method::dopri5, ref_m.solver.rtol = 1e-12, ref_m.solver.atol = 1e-15;
+      // Time reference at the same n: exact (modal superposition) for a linear
+      // time-invariant case, else dopri5 at rtol 1e-12.
+      std::string lti_why;
       const double r0 = cpu_ms();
-      const TipTrace ref = tip_trace(ref_m, base.output_interval);
+      std::optional<TipTrace> exact = exact_lti_tip_trace(base, base.output_interval, &lti_why);
+      TipTrace ref;
+      if (exact) {
+        ref = std::move(*exact);
+        cr.note = "time reference: exact LTI modal superposition";
+      } else {
+        Model ref_m = base;
+        ref_m.solver.method = Method::dopri5, ref_m.solver.rtol = 1e-12, ref_m.solver.atol = 1e-15;
+        ref = tip_trace(ref_m, base.output_interval);
+      }
+      const std::string ref_name = exact ? "exact (LTI modal superposition, core/modal.hpp)"
+                                         : "dopri5 rtol 1e-12 (not LTI: " + lti_why + ")";
       cr.ref_ms = cpu_ms() - r0;
       if (!ref.result.ok) {
         cr.note = "reference (dopri5 rtol 1e-12) failed: " + ref.result.failure;
@@ -296,8 +316,8 @@ int main(int argc, char** argv) {
         const TipTrace c = tip_trace(chk, base.output_interval);
         if (c.result.ok) cr.ref_check = error_metrics(c.tip, ref.tip).max_abs / cr.peak;
       }
-      std::fprintf(stderr, "   time reference: dopri5 rtol 1e-12, %.0f ms CPU, peak %.4g m, cvode_bdf 1e-11 differs by %s of peak\n",
-                   cr.ref_ms, cr.peak, fmt(cr.ref_check).c_str());
+      std::fprintf(stderr, "   time reference: %s, %.3g ms CPU, peak %.4g m, cvode_bdf 1e-11 differs by %s of peak\n",
+                   ref_name.c_str(), cr.ref_ms, cr.peak, fmt(cr.ref_check).c_str());
 
       // The sweeps.
       double ga_ms_per_step = kNaN;  // for the cost estimate of the n-converged reference
@@ -315,6 +335,7 @@ int main(int argc, char** argv) {
             Model m = base;
             m.solver.method = ga ? Method::generalized_alpha
                               : meth == "dopri5" ? Method::dopri5
+                              : meth == "radau5" ? Method::radau5
                               : meth == "cvode_bdf" ? Method::cvode_bdf : Method::cvode_adams;
             Point p;
             p.integrator = curve;
@@ -349,14 +370,14 @@ int main(int argc, char** argv) {
       if (!(est_s <= a.total_ref_max_s)) {
         char b[160];
         std::snprintf(b, sizeof b, "n-converged reference skipped (estimated %.0f s CPU > %.0f s)", est_s, a.total_ref_max_s);
-        cr.note = b;
+        cr.note += (cr.note.empty() ? "" : "; ") + std::string(b);
         std::fprintf(stderr, "   %s\n", b);
       } else {
         Model tm = with_elements(base, a.ref_elements);
         tm.solver.method = Method::generalized_alpha, tm.solver.dt = a.ref_dt;
         const TipTrace tr = tip_trace(tm, base.output_interval);
         if (!tr.result.ok) {
-          cr.note = "n-converged reference failed: " + tr.result.failure;
+          cr.note += (cr.note.empty() ? "" : "; ") + ("n-converged reference failed: " + tr.result.failure);
         } else {
           for (Point& p : cr.points)
             if (p.run.trace.result.ok) p.total_err = error_metrics(p.run.trace.tip, tr.tip), p.has_total = true;
@@ -426,11 +447,9 @@ int main(int argc, char** argv) {
       for (const Point* p : by[k]) best = std::isfinite(best) ? std::min(best, p->time_err.max_abs / c.peak) : p->time_err.max_abs / c.peak;
       std::printf(" %26s", std::isfinite(ms) ? fmt(ms, "%.3f").c_str() : ("- (best " + fmt(best, "%.1e") + ")").c_str());
     }
-    // Default solver (first generalized_alpha curve) against the faster CVODE mode.
+    // The case's own (default) solver against the faster CVODE mode.
     std::string cmp;
-    std::string def;  // the first generalized_alpha curve: the case's own rho_inf
-    for (const Point& p : c.points)
-      if (p.param == "dt") { def = p.integrator; break; }
+    const std::string& def = c.default_curve;
     for (double e = 1e-3; e >= 1e-9 * 0.99; e /= 10) {
       const double g = by.count(def) ? cpu_at(by[def], e, c.peak) : kNaN;
       double cv = kNaN;

@@ -82,4 +82,64 @@ Eigen::MatrixXd BandMatrix::dense() const {
   return D;
 }
 
+void PivotedBandMatrix::reserve(int capacity, int kl, int ku) {
+  kl_ = kl, ku_ = ku, ld_ = 2 * kl + ku + 1, cap_ = capacity;
+  ab_.assign(static_cast<size_t>(ld_) * static_cast<size_t>(capacity), 0.0);
+  piv_.assign(static_cast<size_t>(capacity), 0);
+}
+
+void PivotedBandMatrix::reset(int n) {
+  assert(n <= cap_);
+  n_ = n;
+  std::fill(ab_.begin(), ab_.begin() + static_cast<long>(n) * ld_, 0.0);
+}
+
+bool PivotedBandMatrix::factor() {
+  // dgbtf2: column by column; ju is the last column the pivots so far reach.
+  auto& A = *this;
+  int ju = 0;
+  for (int j = 0; j < n_; ++j) {
+    const int km = std::min(kl_, n_ - 1 - j);
+    int jp = 0;
+    double big = std::abs(A(j, j));
+    for (int i = 1; i <= km; ++i)
+      if (std::abs(A(j + i, j)) > big) big = std::abs(A(j + i, j)), jp = i;
+    piv_[static_cast<size_t>(j)] = j + jp;
+    if (!std::isfinite(big) || big == 0.0) return false;
+    ju = std::max(ju, std::min(j + ku_ + jp, n_ - 1));
+    if (jp != 0)
+      for (int c = j; c <= ju; ++c) std::swap(A(j, c), A(j + jp, c));
+    const double inv = 1.0 / A(j, j);
+    for (int i = 1; i <= km; ++i) A(j + i, j) *= inv;
+    for (int c = j + 1; c <= ju; ++c) {
+      const double u = A(j, c);
+      if (u == 0.0) continue;
+      for (int i = 1; i <= km; ++i) A(j + i, c) -= A(j + i, j) * u;
+    }
+  }
+  return true;
+}
+
+void PivotedBandMatrix::solve(double* x) const {
+  const auto& A = *this;
+  for (int j = 0; j + 1 < n_; ++j) {
+    const int l = piv_[static_cast<size_t>(j)];
+    if (l != j) std::swap(x[l], x[j]);
+    const int lm = std::min(kl_, n_ - 1 - j);
+    for (int i = 1; i <= lm; ++i) x[j + i] -= A(j + i, j) * x[j];
+  }
+  for (int j = n_ - 1; j >= 0; --j) {
+    x[j] /= A(j, j);
+    const double xj = x[j];
+    for (int i = std::max(0, j - kl_ - ku_); i < j; ++i) x[i] -= A(i, j) * xj;
+  }
+}
+
+Eigen::MatrixXd PivotedBandMatrix::dense() const {
+  Eigen::MatrixXd D = Eigen::MatrixXd::Zero(n_, n_);
+  for (int i = 0; i < n_; ++i)
+    for (int j = std::max(0, i - kl_); j <= std::min(n_ - 1, i + ku_); ++j) D(i, j) = (*this)(i, j);
+  return D;
+}
+
 }  // namespace slidelink

@@ -49,4 +49,37 @@ class BandMatrix {
   int n_ = 0, cap_ = 0;
 };
 
+// General banded matrix (kl sub-, ku super-diagonals, set at reserve) with
+// LU and partial pivoting, LAPACK dgbtrf layout: the coupled stage systems
+// of implicit Runge-Kutta methods are banded but not definite, so they
+// need row exchanges; pivoting widens U to kl + ku. O(N kl (kl + ku)).
+class PivotedBandMatrix {
+ public:
+  PivotedBandMatrix() = default;
+  PivotedBandMatrix(int capacity, int kl, int ku) { reserve(capacity, kl, ku); }
+
+  void reserve(int capacity, int kl, int ku);
+  // Sets the size (<= capacity) and zeroes the entries; no allocation.
+  void reset(int n);
+  int size() const { return n_; }
+  int kl() const { return kl_; }
+  int ku() const { return ku_; }
+
+  // Entry (i, j): i - j in [-ku, kl] when filling; U reaches j - i = kl + ku after factor().
+  double& operator()(int i, int j) { return ab_[static_cast<size_t>(kl_ + ku_ + i - j) + static_cast<size_t>(j) * ld_]; }
+  double operator()(int i, int j) const { return ab_[static_cast<size_t>(kl_ + ku_ + i - j) + static_cast<size_t>(j) * ld_]; }
+
+  // In place; returns false on a zero or non-finite pivot.
+  bool factor();
+  // x <- A^{-1} x after factor().
+  void solve(double* x) const;
+
+  Eigen::MatrixXd dense() const;  // before factor(); tests only
+
+ private:
+  std::vector<double> ab_;  // column-major band, ld_ x capacity
+  std::vector<int> piv_;    // row exchanged with row j at step j
+  int n_ = 0, cap_ = 0, kl_ = 0, ku_ = 0, ld_ = 1;
+};
+
 }  // namespace slidelink

@@ -9,10 +9,11 @@ namespace slidelink {
 
 std::unique_ptr<Integrator> make_generalized_alpha(const Model& m);
 std::unique_ptr<Integrator> make_dopri5(const Model& m);
+std::unique_ptr<Integrator> make_radau5(const Model& m);
 
 namespace {
 IntegratorFactory& factory_of(Method method) {
-  static IntegratorFactory table[4] = {make_generalized_alpha, make_dopri5, nullptr, nullptr};
+  static IntegratorFactory table[5] = {make_generalized_alpha, make_dopri5, nullptr, nullptr, make_radau5};
   return table[static_cast<int>(method)];
 }
 }  // namespace

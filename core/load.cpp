@@ -295,7 +295,8 @@ Model model_from_json(const json& j, const std::string& default_name) {
                                  {{"generalized_alpha", Method::generalized_alpha},
                                   {"dopri5", Method::dopri5},
                                   {"cvode_bdf", Method::cvode_bdf},
-                                  {"cvode_adams", Method::cvode_adams}},
+                                  {"cvode_adams", Method::cvode_adams},
+                                  {"radau5", Method::radau5}},
                                  sv.method);
     if (!has_integrator(sv.method))
       throw LoadError(s.path("method"), std::string(to_string(sv.method)) + " is not available in this build");

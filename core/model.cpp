@@ -18,6 +18,7 @@ const char* to_string(Method m) {
     case Method::dopri5: return "dopri5";
     case Method::cvode_bdf: return "cvode_bdf";
     case Method::cvode_adams: return "cvode_adams";
+    case Method::radau5: return "radau5";
   }
   return "?";
 }

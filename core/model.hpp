@@ -18,7 +18,7 @@ enum class Formulation { paper, consistent };
 // stiffness) or the free segment of core/segment.hpp (consistent only).
 enum class TransitionElement { full_length, free_segment };
 // cvode_* are provided by the optional sundials/ library (registered at start-up).
-enum class Method { generalized_alpha, dopri5, cvode_bdf, cvode_adams };
+enum class Method { generalized_alpha, dopri5, cvode_bdf, cvode_adams, radau5 };
 
 const char* to_string(Formulation f);
 const char* to_string(Method m);
@@ -48,9 +48,9 @@ struct ArmDef {
 
 struct SolverDef {
   Method method = Method::generalized_alpha;
-  double dt = 1e-3;        // generalized-alpha step; dopri5 initial step hint [s]
-  double rtol = 1e-6;      // dopri5 relative tolerance
-  double atol = 1e-9;      // dopri5 absolute tolerance [m, rad]
+  double dt = 1e-3;        // generalized-alpha step; initial step hint of the adaptive methods [s]
+  double rtol = 1e-6;      // relative tolerance of the adaptive methods
+  double atol = 1e-9;      // absolute tolerance of the adaptive methods [m, rad]
   double rho_inf = 0.9;    // generalized-alpha spectral radius at h -> inf
   // A node counts as outside the hub only once it is this far past the exit:
   // keeps the transition stiffness EI/eps^3 finite at release. [m]
