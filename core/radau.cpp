@@ -16,9 +16,10 @@
 // accurate (c_3 = 1): the step end is stage 3.
 //
 // Step size: RADAU5's embedded third-order error estimate (with the
-// refinement for stiff components after a rejection) and Gustafsson's
-// predictive controller. Dense output: quintic Hermite on q through q, v, a
-// at both ends (a at the end is stage 3, consistent with the equations).
+// refinement for stiff components after a rejection), measured on the
+// displacements (norm() says why), and Gustafsson's predictive controller.
+// Dense output: quintic Hermite on q through q, v, a at both ends (a at the
+// end is stage 3, consistent with the equations).
 #include <cmath>
 #include <cstdio>
 
@@ -217,7 +218,7 @@ class Radau5 final : public Integrator {
         E_(i, k) = sg * sg * sys.M(i, k) + sys.K(i, k) + (sys.has_D ? sg * sys.D(i, k) : 0.0);
     if (!E_.factor()) return 1e10;
     solve_estimate(sg);
-    double err = norm();
+    double err = norm(h);
     if (err >= 1.0 && (first_ || rejected_last_)) {
       // Refinement (RADAU5): F0 replaced by F(t0, y0 + e), linear here:
       // (v0 + e_v, r0 - K e_q - D e_v); tames stiff components the plain
@@ -232,7 +233,7 @@ class Radau5 final : public Integrator {
         ev_[i] = r0_[i] - tmp_[i] + mzv_[i];
       }
       solve_estimate(sg);
-      err = norm();
+      err = norm(h);
     }
     return std::isfinite(err) ? err : 1e10;
   }
@@ -252,13 +253,20 @@ class Radau5 final : public Integrator {
     }
   }
 
-  double norm() const {
+  // Scaled RMS norm of (e_q, h e_v) on the displacement scale atol + rtol |q|.
+  // The velocity error counts by the displacement it makes over the step:
+  // with its own scale, the velocities of the mesh's highest modes (omega
+  // times a displacement far below tolerance) drive the step down to
+  // 1/omega_max, which grows with n (fig04, n = 32, rtol 1e-4: 208k steps
+  // and 1.4e-6 of peak that way, 948 steps and 1.1e-3 this way; at n = 4
+  // both need ~15k steps for 1e-6 of peak).
+  double norm(double h) const {
     const SolverDef& sv = m_.solver;
     double e = 0.0;
     for (int i = 0; i < N_; ++i) {
       const double sq = sv.atol + sv.rtol * std::max(std::abs(q0_[i]), std::abs(q1_[i]));
-      const double sv_ = sv.atol + sv.rtol * std::max(std::abs(v0_[i]), std::abs(v1_[i]));
-      e += (eq_[i] / sq) * (eq_[i] / sq) + (ev_[i] / sv_) * (ev_[i] / sv_);
+      const double evs = h * ev_[i] / sq;  // the displacement the velocity error makes over the step
+      e += (eq_[i] / sq) * (eq_[i] / sq) + evs * evs;
     }
     return std::sqrt(e / (2.0 * N_));
   }
