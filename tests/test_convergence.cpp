@@ -54,7 +54,8 @@ TEST_CASE("fig07 consistent: Richardson estimate of the n = 16 error is within a
   // in the differences); order from n = 8, 16, 32, estimate from (16, 32).
   const std::string path = test::repo_path("cases/fig07_deploy_rotate.json");
   auto model_at = [&](int n) {
-    return load_case(path, {"formulation=consistent", "solver.dt=5e-4", "beam.elements=" + std::to_string(n)});
+    return load_case(path, {"formulation=consistent", "solver.method=generalized_alpha", "solver.dt=5e-4",
+                            "beam.elements=" + std::to_string(n)});
   };
   const MeshStudy st = mesh_study(model_at, {8, 16, 32, 64}, 0.005);
   REQUIRE(st.ok);
@@ -76,7 +77,7 @@ TEST_CASE("fig07 consistent: Richardson estimate of the n = 16 error is within a
 TEST_CASE("estimate_errors on fig04 (n = 4, dt = 1e-3): time estimate within a factor 3 of the error against dopri5 "
           "rtol 1e-10, discretisation estimate within a factor 2 of the error against n = 64") {
   const std::string path = test::repo_path("cases/fig04_deploy.json");
-  const Model m = load_case(path);
+  const Model m = load_case(path, {"solver.method=generalized_alpha", "solver.dt=1e-3"});
   const ErrorEstimate e = estimate_errors(m);
   REQUIRE(e.ok);
   INFO(describe(e));

@@ -17,7 +17,7 @@ long allocation_count();
 TEST_CASE("deploying and rotating beam: n = 4, 8, 16, 32 approach n = 64 monotonically (n=32 within 0.1% of peak)") {
   for (std::string form : {"paper", "consistent"}) {
     const Model ref_m = test::model_of(test::paper_case(),
-                                       {"formulation=" + form, "beam.elements=64", "solver.dt=2e-4",
+                                       {"formulation=" + form, "beam.elements=64", "solver.method=generalized_alpha", "solver.dt=2e-4",
                                         "joints.theta2.profile=constant_rate", "joints.theta2.start=0",
                                         "joints.theta2.rate=0.1"});
     const test::Trace ref = test::run_trace(ref_m);
@@ -26,7 +26,7 @@ TEST_CASE("deploying and rotating beam: n = 4, 8, 16, 32 approach n = 64 monoton
     for (int n : {4, 8, 16, 32}) {
       const Model m = test::model_of(test::paper_case(),
                                      {"formulation=" + form, "beam.elements=" + std::to_string(n),
-                                      "solver.dt=2e-4", "joints.theta2.profile=constant_rate",
+                                      "solver.method=generalized_alpha", "solver.dt=2e-4", "joints.theta2.profile=constant_rate",
                                       "joints.theta2.start=0", "joints.theta2.rate=0.1"});
       const test::Trace tr = test::run_trace(m);
       REQUIRE(tr.result.ok);
@@ -50,7 +50,7 @@ TEST_CASE("generalized-alpha and dopri5 agree on every paper case") {
     if (e.path().extension() != ".json") continue;
     const std::string name = e.path().stem().string();
     const bool retract_const = name == "fig05_retract" || name == "fig08_retract_rotate";
-    const Model ga = load_case(e.path().string(), {"solver.dt=1e-4"});
+    const Model ga = load_case(e.path().string(), {"solver.method=generalized_alpha", "solver.dt=1e-4"});
     const Model dp = load_case(e.path().string(), {"solver.method=dopri5", "solver.rtol=1e-8", "solver.atol=1e-11"});
     const test::Trace a = test::run_trace(ga), b = test::run_trace(dp);
     REQUIRE(a.result.ok);
@@ -69,8 +69,8 @@ TEST_CASE("generalized-alpha converges at second order in dt to the dopri5 refer
   // transition element right after a release still dominates.
   const std::string path = test::repo_path("cases/fig04_deploy.json");
   const test::Trace ref = test::run_trace(load_case(path, {"solver.method=dopri5", "solver.rtol=1e-11", "solver.atol=1e-14"}));
-  double e1 = test::max_diff(test::run_trace(load_case(path, {"solver.dt=5e-5"})).tip, ref.tip);
-  double e2 = test::max_diff(test::run_trace(load_case(path, {"solver.dt=1.25e-5"})).tip, ref.tip);
+  double e1 = test::max_diff(test::run_trace(load_case(path, {"solver.method=generalized_alpha", "solver.dt=5e-5"})).tip, ref.tip);
+  double e2 = test::max_diff(test::run_trace(load_case(path, {"solver.method=generalized_alpha", "solver.dt=1.25e-5"})).tip, ref.tip);
   const double order = std::log(e1 / e2) / std::log(4.0);
   INFO("errors " << e1 << " -> " << e2 << ", observed order " << order);
   CHECK(order > 1.7);

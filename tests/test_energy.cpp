@@ -36,7 +36,7 @@ double energy_identity_mismatch(int n, const std::string& element, double* flowe
   const double V = 0.3;
   const Model m = test::model_of(
       test::paper_case(), {"formulation=consistent", "beam.elements=" + std::to_string(n), "duration=3",
-                           "solver.rho_inf=1", "solver.dt=2e-5", "solver.release_length=1e-7",
+                           "solver.method=generalized_alpha", "solver.rho_inf=1", "solver.dt=2e-5", "solver.release_length=1e-7",
                            "solver.quasi_static_length=0", "beam.transition_element=" + element});
   std::vector<double> E, F;
   const double dt = 1e-4;

@@ -17,6 +17,7 @@ std::string stress(const std::string& name) { return test::repo_path("cases/stre
 // Max |generalized-alpha - dopri5 reference| / peak, both runs checked finite.
 double disagreement(const std::string& path, const std::vector<std::string>& sets = {}) {
   std::vector<std::string> ga = sets, dp = sets;
+  ga.insert(ga.begin(), "solver.method=generalized_alpha");
   dp.insert(dp.end(), {"solver.method=dopri5", "solver.rtol=1e-8", "solver.atol=1e-11"});
   const test::Trace a = test::run_trace(load_case(path, ga)), b = test::run_trace(load_case(path, dp));
   REQUIRE(a.result.ok);
@@ -136,10 +137,10 @@ TEST_CASE("stress: n from 4 to 256 elements and end masses from 0 to 100 kg run 
 }
 
 TEST_CASE("stress: 1000 s free vibration - energy drift per period") {
-  const Model m = load_case(stress("free_vibration_1000s"), {"solver.rho_inf=1"});
+  const Model m = load_case(stress("free_vibration_1000s"), {"solver.method=generalized_alpha", "solver.rho_inf=1"});
   const double period = 2 * M_PI / 14.905;  // first mode, `info`
   for (std::string rho : {"1", "0.9"}) {
-    const test::Trace t = test::run_trace(load_case(stress("free_vibration_1000s"), {"solver.rho_inf=" + rho}), 0.1, true);
+    const test::Trace t = test::run_trace(load_case(stress("free_vibration_1000s"), {"solver.method=generalized_alpha", "solver.rho_inf=" + rho}), 0.1, true);
     REQUIRE(t.result.ok);
     const double periods = m.duration / period;
     const double drift = std::abs(t.energy.back() / t.energy.front() - 1.0) / periods;
