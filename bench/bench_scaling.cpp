@@ -1,6 +1,6 @@
 // Cost scaling: CPU time per simulated second against the number of elements
 // (4..256) and against the simulated duration, with the fitted exponents.
-// Usage: bench_scaling [CASE] [--method generalized_alpha|dopri5] [--repeat N]
+// Usage: bench_scaling [CASE] [--method NAME (default: the default solver)] [--repeat N]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -29,7 +29,7 @@ double time_run(const slidelink::Model& m, int repeat, long* steps) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string path = "cases/fig07_deploy_rotate.json", method = "generalized_alpha";
+  std::string path = "cases/fig07_deploy_rotate.json", method;  // empty: the model's default solver
   int repeat = 5;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -37,12 +37,15 @@ int main(int argc, char** argv) {
     else if (a == "--repeat" && i + 1 < argc) repeat = std::atoi(argv[++i]);
     else path = a;
   }
-  std::printf("# %s, %s, consistent formulation\n", path.c_str(), method.c_str());
+  const std::vector<std::string> how = method.empty() ? std::vector<std::string>{} : std::vector<std::string>{"solver.method=" + method};
+  std::printf("# %s, %s, consistent formulation\n", path.c_str(),
+              slidelink::to_string(slidelink::load_case(path, how).solver.method));
   std::printf("%6s %10s %10s %12s\n", "n", "steps", "cpu_ms", "ms_per_sim_s");
   std::vector<double> ns, costs;
   for (int n = 4; n <= 256; n *= 2) {
-    const slidelink::Model m = slidelink::load_case(
-        path, {"beam.elements=" + std::to_string(n), "formulation=consistent", "solver.method=" + method});
+    auto sets = how;
+    sets.insert(sets.end(), {"beam.elements=" + std::to_string(n), "formulation=consistent"});
+    const slidelink::Model m = slidelink::load_case(path, sets);
     long steps = 0;
     const double ms = time_run(m, repeat, &steps);
     std::printf("%6d %10ld %10.3f %12.3f\n", n, steps, ms, ms / m.duration);
@@ -60,9 +63,10 @@ int main(int argc, char** argv) {
   std::printf("\n%8s %10s %10s\n", "T_s", "steps", "cpu_ms");
   std::vector<double> Ts, ts;
   for (double T : {1.0, 2.0, 4.0, 8.0, 16.0}) {
-    const slidelink::Model m = slidelink::load_case(
-        path, {"duration=" + std::to_string(T), "joints.slide.rate=0", "formulation=consistent",
-               "solver.method=" + method, "beam.elements=16"});
+    auto sets = how;
+    sets.insert(sets.end(), {"duration=" + std::to_string(T), "joints.slide.rate=0", "formulation=consistent",
+                             "beam.elements=16"});
+    const slidelink::Model m = slidelink::load_case(path, sets);
     long steps = 0;
     const double ms = time_run(m, repeat, &steps);
     std::printf("%8.1f %10ld %10.3f\n", T, steps, ms);

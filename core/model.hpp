@@ -47,7 +47,10 @@ struct ArmDef {
 };
 
 struct SolverDef {
-  Method method = Method::generalized_alpha;
+  // Default chosen by bench/work_precision (README): radau5 reaches every
+  // error level of the paper cases at n = 4 with less CPU than
+  // generalized_alpha and dopri5 (and CVODE).
+  Method method = Method::radau5;
   double dt = 1e-3;        // generalized-alpha step; initial step hint of the adaptive methods [s]
   double rtol = 1e-6;      // relative tolerance of the adaptive methods
   double atol = 1e-9;      // absolute tolerance of the adaptive methods [m, rad]
