@@ -9,10 +9,10 @@ endif()
 find_path(SUNDIALS_INCLUDE_DIR cvode/cvode.h)
 find_library(SUNDIALS_CVODE_LIB sundials_cvode)
 find_library(SUNDIALS_NVECSERIAL_LIB sundials_nvecserial)
-find_library(SUNDIALS_SUNMATRIXDENSE_LIB sundials_sunmatrixdense)
-find_library(SUNDIALS_SUNLINSOLDENSE_LIB sundials_sunlinsoldense)
-if(NOT SUNDIALS_INCLUDE_DIR OR NOT SUNDIALS_CVODE_LIB OR NOT SUNDIALS_NVECSERIAL_LIB
-   OR NOT SUNDIALS_SUNMATRIXDENSE_LIB OR NOT SUNDIALS_SUNLINSOLDENSE_LIB)
+# No SUNMatrix or SUNLinSol library: the Newton systems are solved by our own
+# SUNMatrix (the band blocks M, D, K) and direct linear solver (one banded
+# N x N LU, cvode_integrator.hpp).
+if(NOT SUNDIALS_INCLUDE_DIR OR NOT SUNDIALS_CVODE_LIB OR NOT SUNDIALS_NVECSERIAL_LIB)
   message(WARNING "SUNDIALS CVODE not found (apt-get install libsundials-dev): building without "
                   "cvode_bdf/cvode_adams. Configure with -DSLIDELINK_SUNDIALS=OFF to silence this.")
   return()
@@ -23,8 +23,7 @@ target_include_directories(slidelink_sundials PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(slidelink_sundials SYSTEM PRIVATE ${SUNDIALS_INCLUDE_DIR})
 target_link_libraries(slidelink_sundials
   PUBLIC slidelink_core
-  PRIVATE ${SUNDIALS_CVODE_LIB} ${SUNDIALS_SUNLINSOLDENSE_LIB} ${SUNDIALS_SUNMATRIXDENSE_LIB}
-          ${SUNDIALS_NVECSERIAL_LIB})
+  PRIVATE ${SUNDIALS_CVODE_LIB} ${SUNDIALS_NVECSERIAL_LIB})
 target_compile_definitions(slidelink_sundials INTERFACE SLIDELINK_HAVE_SUNDIALS)
 
 # The executable registers cvode_bdf/cvode_adams at start-up (app/cmd_converge.cpp).

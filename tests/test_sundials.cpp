@@ -1,10 +1,13 @@
-// CVODE baselines (sundials/): agreement with dopri5 and energy conservation.
+// CVODE baselines (sundials/): the banded Newton solve, agreement with dopri5
+// and energy conservation.
 #include <doctest/doctest.h>
 
+#include <Eigen/LU>
 #include <cmath>
 
 #include "core/convergence.hpp"
 #include "core/assemble.hpp"
+#include "core/kinematics.hpp"
 #include "sundials/cvode_integrator.hpp"
 #include "tests/support.hpp"
 
@@ -15,6 +18,53 @@ struct Registered {
   Registered() { register_sundials_integrators(); }
 } registered;
 }  // namespace
+
+TEST_CASE("cvode Newton solve: the banded reduction equals a dense LU of I - gamma J (every segment, both formulations)") {
+  // Deploying, rotating beam with an end mass: D, the motion-induced K, a
+  // time-varying M (transition element) and condensed quasi-static segments.
+  const std::string path = test::repo_path("cases/fig07_deploy_rotate.json");
+  int with_D = 0, condensed = 0, checked = 0;
+  for (std::string form : {"paper", "consistent"}) {
+    const Model m = load_case(path, {"formulation=" + form, "beam.elements=6", "beam.end_mass=2"});
+    std::vector<double> bounds = {0.0};
+    bounds.insert(bounds.end(), m.mesh_events.begin(), m.mesh_events.end());
+    bounds.push_back(m.duration);
+    Dynamics dyn(m);
+    BandNewtonSolver solver(m.dofs);
+    for (size_t k = 0; k + 1 < bounds.size(); ++k) {
+      const double t = 0.5 * (bounds[k] + bounds[k + 1]);  // inside segment k
+      REQUIRE(dyn.begin_segment(mesh_status(m, arm_kinematics(m, t).L.q)));
+      dyn.assemble_at(t);
+      const System& sys = dyn.system();
+      const int N = dyn.size();
+      if (N == 0) continue;
+      REQUIRE(sys.size() == N);
+      with_D += sys.has_D;
+      condensed += dyn.offset() != dyn.mesh().dof_offset;
+      const Eigen::MatrixXd M = sys.M.dense(), K = sys.K.dense();
+      const Eigen::MatrixXd D = sys.has_D ? sys.D.dense() : Eigen::MatrixXd::Zero(N, N);
+      Eigen::MatrixXd J = Eigen::MatrixXd::Zero(2 * N, 2 * N);
+      J.topRightCorner(N, N).setIdentity();
+      J.bottomLeftCorner(N, N) = -M.lu().solve(K);
+      J.bottomRightCorner(N, N) = -M.lu().solve(D);
+      for (double gamma : {1e-6, 1e-4, 1e-2, 0.1}) {  // CVODE's h l_1 [s]
+        REQUIRE(solver.factor(sys.M, sys.has_D ? &sys.D : nullptr, sys.K, gamma));
+        const Eigen::MatrixXd A = Eigen::MatrixXd::Identity(2 * N, 2 * N) - gamma * J;
+        const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(2 * N, -1.0, 2.0).array().sin();
+        const Eigen::VectorXd ref = A.partialPivLu().solve(b);
+        Eigen::VectorXd x(2 * N);
+        solver.solve(b.data(), x.data());
+        INFO(form << " segment " << k << " t = " << t << " N = " << N << " gamma = " << gamma);
+        CHECK((x - ref).norm() <= 1e-10 * ref.norm());
+        CHECK((A * x - b).norm() <= 1e-12 * (A.norm() * x.norm() + b.norm()));
+        ++checked;
+      }
+    }
+  }
+  CHECK(with_D > 0);     // the paper formulation's gyroscopic term was exercised
+  CHECK(condensed > 0);  // and a quasi-static segment
+  CHECK(checked > 16);
+}
 
 TEST_CASE("cvode_bdf and cvode_adams agree with dopri5 on fig04 (rtol 1e-9 vs 1e-10: max difference < 1e-6 of peak)") {
   const std::string path = test::repo_path("cases/fig04_deploy.json");
