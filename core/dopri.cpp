@@ -59,14 +59,8 @@ class Dopri5 final : public Integrator {
     }
     const SolverDef& sv = m_.solver;
     for (;;) {
-      double h = std::min(h_, t_end_ - t_);
-      if (t_end_ - (t_ + h) < 1e-9 * h) h = t_end_ - t_;  // land exactly on the segment end
-      if (h < sv.h_min * std::max(1.0, std::abs(t_)) && t_end_ - t_ > h) {
-        char buf[128];
-        std::snprintf(buf, sizeof buf, "step-size collapse (h = %.3g s < h_min)", h);
-        return {false, buf};
-      }
-      if (stats_.steps + stats_.rejected >= sv.max_steps) return {false, "step limit reached"};
+      double h = 0.0;
+      if (std::string why = trial_step(sv, t_, t_end_, h_, h); !why.empty()) return {false, why};
       auto K = [&](int j) { return k_.col(j).data(); };
       stage(h, {a21}, ys_);
       rhs(t_ + c2 * h, ys_.data(), K(1));

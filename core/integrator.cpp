@@ -27,6 +27,18 @@ std::unique_ptr<Integrator> make_integrator(const Model& m) {
                            " is not available in this build");
 }
 
+std::string Integrator::trial_step(const SolverDef& sv, double t, double t_end, double h_prop, double& h) const {
+  h = std::min(h_prop, t_end - t);
+  if (t_end - (t + h) < 1e-9 * h) h = t_end - t;  // land exactly on the segment end
+  if (h < sv.h_min * std::max(1.0, std::abs(t)) && t_end - t > h) {
+    char buf[128];
+    std::snprintf(buf, sizeof buf, "step-size collapse (h = %.3g s < h_min)", h);
+    return buf;
+  }
+  if (stats_.steps + stats_.rejected >= sv.max_steps) return "step limit reached";
+  return {};
+}
+
 std::string check_state(const Model& m, const State& s) {
   const double limit = m.beam.length;  // far outside small-deflection theory
   for (int i = 0; i < s.q.size(); ++i) {

@@ -31,6 +31,10 @@ class Integrator {
 
  protected:
   RunStats stats_;
+  // The next trial step of an adaptive method from t: the proposal h_prop cut
+  // to land exactly on the segment end t_end. Empty cause, or the failure
+  // (step-size collapse below solver.h_min, the solver.max_steps limit).
+  std::string trial_step(const SolverDef& sv, double t, double t_end, double h_prop, double& h) const;
   void record_step(double h) {
     ++stats_.steps;
     stats_.h_min = stats_.steps == 1 ? h : std::min(stats_.h_min, h);
