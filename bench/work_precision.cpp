@@ -270,7 +270,9 @@ int main(int argc, char** argv) {
   std::vector<std::string> methods = {"generalized_alpha", "dopri5", "radau5"};
   if (has_integrator(Method::cvode_bdf)) methods.push_back("cvode_bdf");
   if (has_integrator(Method::cvode_adams)) methods.push_back("cvode_adams");
-  const std::vector<double> rtols = {1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11};
+  // From 1e-2: the loose end is where generalized-alpha is cheapest; an
+  // explicit method may blow up there, so a failed point ends nothing.
+  const std::vector<double> rtols = {1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11};
 
   std::vector<CaseResult> results;
   for (const auto& path : a.cases)
@@ -359,7 +361,7 @@ int main(int argc, char** argv) {
             const double ms = p.run.median_ms;
             const double rel = p.time_err.max_abs / cr.peak;
             cr.points.push_back(std::move(p));
-            if (!okr || ms > 1e3 * a.budget_s || rel < 1e-11) break;
+            if (ms > 1e3 * a.budget_s || (okr && rel < 1e-11)) break;
           }
         }
       }
