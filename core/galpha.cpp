@@ -51,7 +51,7 @@ class GeneralizedAlpha final : public Integrator {
 
     if (N > 0) {
       // profiles -> assemble at t_{n+1-alpha_f}
-      dyn_.assemble_at(s.t + (1.0 - af_) * h);
+      dyn_.assemble_at(s.t + (1.0 - af_) * h, /*factor_mass=*/false);
       ++stats_.rhs_evals;
       const System& sys = dyn_.system();
       // solve: [(1-am) M + (1-af) gamma h D + (1-af) beta h^2 K] a1 = rhs

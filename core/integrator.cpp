@@ -68,13 +68,15 @@ bool Dynamics::begin_segment(const MeshStatus& s) {
   return Mf_.factor();
 }
 
-void Dynamics::assemble_at(double t) {
+void Dynamics::assemble_at(double t, bool factor_mass) {
   kin_ = arm_kinematics(m_, t);
   update_free_length(m_, mesh_, kin_.L.q);
   if (mass_varies_) {
     assemble_mass(m_, mesh_, full_.M);
-    Mf_ = full_.M;
-    Mf_.factor();
+    if (factor_mass) {
+      Mf_ = full_.M;
+      Mf_.factor();
+    }
   }
   assemble_dkf(m_, kin_, mesh_, full_);
   if (cond_) condense();

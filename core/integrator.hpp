@@ -64,7 +64,9 @@ class Dynamics {
   // Assembles and factors M for the segment's mesh status.
   bool begin_segment(const MeshStatus& s);
   // D, K, f at time t (profiles -> assemble -> condense).
-  void assemble_at(double t);
+  // With a time-varying mass (free segment) M is re-assembled and, unless
+  // factor_mass is false, re-factored: implicit integrators only multiply by M.
+  void assemble_at(double t, bool factor_mass = true);
   // r = f - D v - K q on the integrated DOFs (call after assemble_at).
   void residual(const double* q, const double* v, double* r) const;
   // a = M^{-1} r in place.

@@ -159,7 +159,7 @@ class Radau5 final : public Integrator {
     constexpr int p = BandMatrix::p;
     S_.reset(3 * N);
     for (int s = 0; s < 3; ++s) {
-      dyn_.assemble_at(t_ + kC[s] * h);
+      dyn_.assemble_at(t_ + kC[s] * h, /*factor_mass=*/false);
       ++stats_.rhs_evals;
       const System& sys = dyn_.system();
       for (int i = 0; i < N; ++i) tmp_[i] = q0_[i] + kC[s] * h * v0_[i];
