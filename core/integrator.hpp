@@ -76,6 +76,9 @@ class Dynamics {
   void reconstruct(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd);
 
   const System& system() const { return cond_ ? red_ : full_; }
+  // The condensed node's map q_o = y - X q_b at the last assembly (quasi-static segments).
+  const Eigen::Matrix2d& condensed_X() const { return X_; }
+  const Eigen::Vector2d& condensed_y() const { return y_; }
   const MeshStatus& mesh() const { return mesh_; }
   int size() const { return mesh_.active_dofs - cond_; }        // integrated DOFs
   int offset() const { return mesh_.dof_offset + cond_; }        // their first global index

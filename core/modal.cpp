@@ -6,7 +6,6 @@
 #include <cmath>
 #include <cstdio>
 
-#include "core/assemble.hpp"
 #include "core/integrator.hpp"
 #include "core/simulate.hpp"
 
@@ -63,18 +62,8 @@ std::optional<LtiSolution> lti_solution(const Model& m, std::string* why) {
   if ((K - K.transpose()).cwiseAbs().maxCoeff() > 1e-12 * kmax)
     return refuse(why, "stiffness matrix is not symmetric");
 
-  // The condensed node, for full-state reconstruction (Dynamics::condense()).
-  if (sol.condensed) {
-    System full(m);
-    assemble_dkf(m, arm_kinematics(m, 0.0), s0.mesh, full);
-    const BandMatrix& Kf = full.K;
-    Eigen::Matrix2d Koo, Kob;
-    Koo << Kf(0, 0), Kf(0, 1), Kf(1, 0), Kf(1, 1);
-    Kob << Kf(0, 2), Kf(0, 3), Kf(1, 2), Kf(1, 3);
-    const Eigen::Matrix2d Kinv = Koo.inverse();
-    sol.X = Kinv * Kob;
-    sol.y = Kinv * Eigen::Vector2d(full.f[0], full.f[1]);
-  }
+  // The condensed node, for full-state reconstruction (the same map the integrators use).
+  if (sol.condensed) sol.X = dyn.condensed_X(), sol.y = dyn.condensed_y();
 
   // K phi = w^2 M phi in long double (K symmetrized: round-off of the condensation).
   const MatL Ml = M.cast<long double>();
