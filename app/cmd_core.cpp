@@ -53,11 +53,17 @@ int run(const RunArgs& a) {
                  "slidelink: warning: axial compression reached %.3g x the buckling load at t = %.6g s "
                  "(linear theory beyond its range)\n",
                  r.buckling_ratio, r.buckling_t);
-  if (!a.quiet && out != "-")
+  if (!a.quiet && out != "-") {
+    std::string newton;  // the implicit Runge-Kutta stage solves, when there were any
+    if (r.stats.newton_iters > 0 || r.stats.direct_solves > 0)
+      newton = ", " + std::to_string(r.stats.newton_iters) + " Newton sweeps, " +
+               std::to_string(r.stats.direct_solves) + " direct stage solves";
     std::fprintf(stderr,
-                 "%s: %ld rows -> %s  (%s, %s, n=%d; %ld steps, %ld rejected, %.2f ms)\n",
+                 "%s: %ld rows -> %s  (%s, %s, n=%d; %ld steps, %ld rejected%s, %.2f ms)\n",
                  m.name.c_str(), trace.rows(), out.c_str(), to_string(m.formulation),
-                 to_string(m.solver.method), m.beam.elements, r.stats.steps, r.stats.rejected, ms);
+                 to_string(m.solver.method), m.beam.elements, r.stats.steps, r.stats.rejected,
+                 newton.c_str(), ms);
+  }
   return ok;
 }
 

@@ -267,7 +267,7 @@ int main(int argc, char** argv) {
     }
   fs::create_directories(a.out);
 
-  std::vector<std::string> methods = {"generalized_alpha", "dopri5", "radau5"};
+  std::vector<std::string> methods = {"generalized_alpha", "dopri5", "radau5", "radau9"};
   if (has_integrator(Method::cvode_bdf)) methods.push_back("cvode_bdf");
   if (has_integrator(Method::cvode_adams)) methods.push_back("cvode_adams");
   // From 1e-2: the loose end is where generalized-alpha is cheapest; an
@@ -338,6 +338,7 @@ int main(int argc, char** argv) {
             m.solver.method = ga ? Method::generalized_alpha
                               : meth == "dopri5" ? Method::dopri5
                               : meth == "radau5" ? Method::radau5
+                              : meth == "radau9" ? Method::radau9
                               : meth == "cvode_bdf" ? Method::cvode_bdf : Method::cvode_adams;
             Point p;
             p.integrator = curve;

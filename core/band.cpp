@@ -6,16 +6,23 @@
 
 namespace slidelink {
 
-void BandMatrix::reset(int n) {
+namespace {
+bool finite(double x) { return std::isfinite(x); }
+bool finite(const std::complex<double>& x) { return std::isfinite(x.real()) && std::isfinite(x.imag()); }
+}  // namespace
+
+template <class T>
+void Band<T>::reset(int n) {
   assert(n <= cap_);
   n_ = n;
-  std::fill(data_.begin(), data_.begin() + static_cast<long>(n) * width, 0.0);
+  std::fill(data_.begin(), data_.begin() + static_cast<long>(n) * width, T(0));
 }
 
-void BandMatrix::add_block(int r0, const Eigen::Matrix4d& A, double s) {
+template <class T>
+void Band<T>::add_block(int r0, const Eigen::Matrix4d& A, double s) {
   if (r0 >= 0 && r0 + 4 <= n_) {  // interior: no clipping
     for (int a = 0; a < 4; ++a) {
-      double* row = &(*this)(r0 + a, r0);
+      T* row = &(*this)(r0 + a, r0);
       for (int b = 0; b < 4; ++b) row[b] += s * A(a, b);
     }
     return;
@@ -31,22 +38,36 @@ void BandMatrix::add_block(int r0, const Eigen::Matrix4d& A, double s) {
   }
 }
 
-void BandMatrix::multiply(const double* x, double* y) const {
-  for (int i = 0; i < n_; ++i) {
+template <class T>
+void Band<T>::multiply(const T* x, T* y) const {
+  auto edge = [&](int i) {
     const int j0 = std::max(0, i - p), j1 = std::min(n_ - 1, i + p);
-    double acc = 0.0;
+    T acc(0);
     for (int j = j0; j <= j1; ++j) acc += (*this)(i, j) * x[j];
     y[i] = acc;
+  };
+  const int i0 = std::min(p, n_), i1 = std::max(i0, n_ - p);
+  for (int i = 0; i < i0; ++i) edge(i);
+  for (int i = i0; i < i1; ++i) {  // full rows: fixed width, unrolled by the compiler
+    const T* a = &data_[static_cast<size_t>(i) * width];
+    const T* xi = x + (i - p);
+    T acc(0);
+    for (int k = 0; k < width; ++k) acc += a[k] * xi[k];
+    y[i] = acc;
   }
+  for (int i = i1; i < n_; ++i) edge(i);
 }
 
-bool BandMatrix::factor() {
+template <class T>
+bool Band<T>::factor() {
   for (int k = 0; k < n_; ++k) {
-    const double piv = (*this)(k, k);
-    if (!std::isfinite(piv) || piv == 0.0) return false;
+    const T piv = (*this)(k, k);
+    if (!finite(piv) || piv == T(0)) return false;
+    const T inv = T(1) / piv;
+    (*this)(k, k) = inv;  // the diagonal keeps 1 / pivot: solve() multiplies
     const int i1 = std::min(n_ - 1, k + p);
     for (int i = k + 1; i <= i1; ++i) {
-      const double f = (*this)(i, k) / piv;
+      const T f = (*this)(i, k) * inv;
       (*this)(i, k) = f;
       for (int j = k + 1; j <= i1; ++j) (*this)(i, j) -= f * (*this)(k, j);
     }
@@ -54,7 +75,8 @@ bool BandMatrix::factor() {
   return true;
 }
 
-void BandMatrix::solve(double* x) const {
+template <class T>
+void Band<T>::solve(T* x) const {
   for (int i = 0; i < n_; ++i) {
     const int j0 = std::max(0, i - p);
     for (int j = j0; j < i; ++j) x[i] -= (*this)(i, j) * x[j];
@@ -62,25 +84,30 @@ void BandMatrix::solve(double* x) const {
   for (int i = n_ - 1; i >= 0; --i) {
     const int j1 = std::min(n_ - 1, i + p);
     for (int j = i + 1; j <= j1; ++j) x[i] -= (*this)(i, j) * x[j];
-    x[i] /= (*this)(i, i);
+    x[i] *= (*this)(i, i);
   }
 }
 
-void BandMatrix::assign_tail(const BandMatrix& src, int shift) {
+template <class T>
+void Band<T>::assign_tail(const Band& src, int shift) {
   reset(src.n_ - shift);
   std::copy(src.data_.begin() + static_cast<long>(shift) * width,
             src.data_.begin() + static_cast<long>(src.n_) * width, data_.begin());
   // Entries that pointed into the dropped columns.
   for (int i = 0; i < std::min(n_, p); ++i)
-    for (int j = i - p; j < 0; ++j) (*this)(i, j) = 0.0;
+    for (int j = i - p; j < 0; ++j) (*this)(i, j) = T(0);
 }
 
-Eigen::MatrixXd BandMatrix::dense() const {
-  Eigen::MatrixXd D = Eigen::MatrixXd::Zero(n_, n_);
+template <class T>
+Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic> Band<T>::dense() const {
+  Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic> D = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>::Zero(n_, n_);
   for (int i = 0; i < n_; ++i)
     for (int j = std::max(0, i - p); j <= std::min(n_ - 1, i + p); ++j) D(i, j) = (*this)(i, j);
   return D;
 }
+
+template class Band<double>;
+template class Band<std::complex<double>>;
 
 void PivotedBandMatrix::reserve(int capacity, int kl, int ku) {
   kl_ = kl, ku_ = ku, ld_ = 2 * kl + ku + 1, cap_ = capacity;

@@ -5,49 +5,60 @@
 // matrices, bending stiffness) have a positive definite symmetric part, so
 // every leading minor is nonsingular. O(N) storage and work.
 
+#include <complex>
 #include <vector>
 
 #include <Eigen/Core>
 
 namespace slidelink {
 
-class BandMatrix {
+// T = double, or std::complex<double> for the complex blocks of a
+// transformed Runge-Kutta stage system (mu^2 M + mu D + K with Im mu > 0:
+// its imaginary part is positive definite, so no pivoting is needed either).
+template <class T>
+class Band {
  public:
   static constexpr int p = 3;           // half-bandwidth
   static constexpr int width = 2 * p + 1;
 
-  BandMatrix() = default;
-  explicit BandMatrix(int capacity) { reserve(capacity); }
+  Band() = default;
+  explicit Band(int capacity) { reserve(capacity); }
 
-  void reserve(int capacity) { data_.assign(static_cast<size_t>(capacity) * width, 0.0); cap_ = capacity; }
+  void reserve(int capacity) { data_.assign(static_cast<size_t>(capacity) * width, T(0)); cap_ = capacity; }
   // Sets the size (<= capacity) and zeroes the entries; no allocation.
   void reset(int n);
   int size() const { return n_; }
 
-  double& operator()(int i, int j) { return data_[static_cast<size_t>(i) * width + (j - i + p)]; }
-  double operator()(int i, int j) const { return data_[static_cast<size_t>(i) * width + (j - i + p)]; }
+  T& operator()(int i, int j) { return data_[static_cast<size_t>(i) * width + (j - i + p)]; }
+  T operator()(int i, int j) const { return data_[static_cast<size_t>(i) * width + (j - i + p)]; }
 
   // Adds s * A (4x4 block) at rows/cols [r0, r0+4), clipped to [0, n): a
   // transition element starts at r0 = -2 and keeps only its outer node.
   void add_block(int r0, const Eigen::Matrix4d& A, double s = 1.0);
 
   // y = A x (x, y of size n).
-  void multiply(const double* x, double* y) const;
+  void multiply(const T* x, T* y) const;
 
-  // In place; returns false if a pivot is not finite or vanishes.
+  // In place (L below, U above the diagonal, which holds 1 / pivot); returns
+  // false if a pivot is not finite or vanishes.
   bool factor();
   // x <- A^{-1} x after factor().
-  void solve(double* x) const;
+  void solve(T* x) const;
 
   // This <- src without its first `shift` rows and columns (no allocation).
-  void assign_tail(const BandMatrix& src, int shift);
+  void assign_tail(const Band& src, int shift);
 
-  Eigen::MatrixXd dense() const;  // tests and diagnostics only
+  Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic> dense() const;  // tests and diagnostics only
 
  private:
-  std::vector<double> data_;  // row-major bands, n x width
+  std::vector<T> data_;  // row-major bands, n x width
   int n_ = 0, cap_ = 0;
 };
+
+using BandMatrix = Band<double>;
+using ComplexBandMatrix = Band<std::complex<double>>;
+extern template class Band<double>;
+extern template class Band<std::complex<double>>;
 
 // General banded matrix (kl sub-, ku super-diagonals, set at reserve) with
 // LU and partial pivoting, LAPACK dgbtrf layout: the coupled stage systems

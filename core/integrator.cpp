@@ -10,10 +10,12 @@ namespace slidelink {
 std::unique_ptr<Integrator> make_generalized_alpha(const Model& m);
 std::unique_ptr<Integrator> make_dopri5(const Model& m);
 std::unique_ptr<Integrator> make_radau5(const Model& m);
+std::unique_ptr<Integrator> make_radau9(const Model& m);
 
 namespace {
 IntegratorFactory& factory_of(Method method) {
-  static IntegratorFactory table[5] = {make_generalized_alpha, make_dopri5, nullptr, nullptr, make_radau5};
+  static IntegratorFactory table[6] = {make_generalized_alpha, make_dopri5, nullptr, nullptr, make_radau5,
+                                       make_radau9};
   return table[static_cast<int>(method)];
 }
 }  // namespace

@@ -289,14 +289,16 @@ Model model_from_json(const json& j, const std::string& default_name) {
   }
   {
     Reader s = top.object("solver", false);
-    s.allow({"method", "dt", "rtol", "atol", "rho_inf", "release_length", "quasi_static_length", "h_min", "max_steps"});
+    s.allow({"method", "dt", "rtol", "atol", "rho_inf", "release_length", "quasi_static_length", "stage_solve", "h_min",
+             "max_steps"});
     SolverDef& sv = m.solver;
     sv.method = s.choice<Method>("method",
                                  {{"generalized_alpha", Method::generalized_alpha},
                                   {"dopri5", Method::dopri5},
                                   {"cvode_bdf", Method::cvode_bdf},
                                   {"cvode_adams", Method::cvode_adams},
-                                  {"radau5", Method::radau5}},
+                                  {"radau5", Method::radau5},
+                                  {"radau9", Method::radau9}},
                                  sv.method);
     if (!has_integrator(sv.method))
       throw LoadError(s.path("method"), std::string(to_string(sv.method)) + " is not available in this build");
@@ -308,6 +310,8 @@ Model model_from_json(const json& j, const std::string& default_name) {
       throw LoadError(s.path("rho_inf"), "must be in [0, 1], got " + Reader::fmt(sv.rho_inf));
     sv.release_length = s.nonnegative("release_length", sv.release_length);
     sv.quasi_static_length = s.number("quasi_static_length", sv.quasi_static_length);
+    sv.stage_solve = s.choice<StageSolve>(
+        "stage_solve", {{"transformed", StageSolve::transformed}, {"coupled", StageSolve::coupled}}, sv.stage_solve);
     sv.h_min = s.positive("h_min", sv.h_min);
     sv.max_steps = s.integer("max_steps", sv.max_steps);
     if (sv.max_steps < 1) throw LoadError(s.path("max_steps"), "must be >= 1");

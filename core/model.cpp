@@ -19,6 +19,7 @@ const char* to_string(Method m) {
     case Method::cvode_bdf: return "cvode_bdf";
     case Method::cvode_adams: return "cvode_adams";
     case Method::radau5: return "radau5";
+    case Method::radau9: return "radau9";
   }
   return "?";
 }

@@ -18,7 +18,11 @@ enum class Formulation { paper, consistent };
 // stiffness) or the free segment of core/segment.hpp (consistent only).
 enum class TransitionElement { full_length, free_segment };
 // cvode_* are provided by the optional sundials/ library (registered at start-up).
-enum class Method { generalized_alpha, dopri5, cvode_bdf, cvode_adams, radau5 };
+enum class Method { generalized_alpha, dopri5, cvode_bdf, cvode_adams, radau5, radau9 };
+// How the Radau methods solve their stage equations: simplified Newton on the
+// eigen-transformed blocks (falling back to the coupled system when it
+// converges too slowly), or always the coupled system, directly (reference).
+enum class StageSolve { transformed, coupled };
 
 const char* to_string(Formulation f);
 const char* to_string(Method m);
@@ -47,10 +51,10 @@ struct ArmDef {
 };
 
 struct SolverDef {
-  // Default chosen by bench/work_precision (README): radau5 reaches every
-  // error level of the paper cases at n = 4 with less CPU than
-  // generalized_alpha and dopri5 (and CVODE).
-  Method method = Method::radau5;
+  // Default chosen by bench/work_precision (README): radau9 reaches every
+  // error level of the paper cases from 1e-3 to 1e-9 of peak with at most
+  // 0.27x the CPU of the faster CVODE mode, and below 1e-4 with less than radau5.
+  Method method = Method::radau9;
   double dt = 1e-3;        // generalized-alpha step; initial step hint of the adaptive methods [s]
   double rtol = 1e-6;      // relative tolerance of the adaptive methods
   double atol = 1e-9;      // absolute tolerance of the adaptive methods [m, rad]
@@ -62,6 +66,7 @@ struct SolverDef {
   // quasi-statically (massless, statically condensed): its stiffness
   // EI/eps^3 would otherwise carry a spurious stiff mode. 0 = off. [m]
   double quasi_static_length = -1.0;  // < 0 = default
+  StageSolve stage_solve = StageSolve::transformed;  // radau5 / radau9
   double h_min = 1e-12;         // dopri5 step-size collapse threshold [s]
   long max_steps = 20'000'000;  // either method, whole run
 };

@@ -1,55 +1,70 @@
 // Radau IIA, three stages, order 5, L-stable (Hairer & Wanner, "RADAU5"),
-// for M a + D v + K q = f. The equations are linear in the state, so the
-// stage equations are solved exactly, in one banded solve per step: no
-// Newton iteration, and the time-varying M, D, K, f are assembled at each
-// stage time. L-stability is the point: the transition element's stiff
-// mode (EI/eps^3) no longer bounds the step as it does dopri5's, and the
-// order is 5 where generalized-alpha's is 2.
+// for M a + D v + K q = f. L-stability is the point: the transition
+// element's stiff mode (EI/eps^3) no longer bounds the step as it does
+// dopri5's, and the order is 5 where generalized-alpha's is 2.
 //
-// Unknowns: the stage accelerations A_s (s = 1..3) of the active DOFs,
-// interleaved (DOF i, stage s) -> 3 i + s so that the coupled system keeps
-// a band (half-width 3 (3 + 1) - 1 = 11). With y = (q, v) and the Radau
-// matrix a,
+// Unknowns: the stage accelerations A_s (s = 1..S) of the active DOFs. With
+// y = (q, v) and the Radau matrix a,
 //   Q_s = q0 + c_s h v0 + h^2 (a^2)_sj A_j,   V_s = v0 + h a_sj A_j,
 //   M_s A_s + D_s V_s + K_s Q_s = f_s          (at t0 + c_s h),
 // the same as Radau IIA on the first-order form. The method is stiffly
-// accurate (c_3 = 1): the step end is stage 3.
+// accurate (c_S = 1): the step end is stage S.
+//
+// Stage solve (RADAU5's): simplified Newton on the matrices frozen at the
+// step end, where a = V diag(lambda) V^-1 decouples the S N x N system into
+// one real band system mu^2 M + mu D + K (mu = 1 / (h lambda)) and one
+// complex one per conjugate pair, all of half-bandwidth 3. The equations are
+// linear, so a time-invariant segment converges in one sweep; the sweeps
+// that follow only correct for M, D, K, f changing over the step. A sweep
+// that contracts too slowly falls back to the coupled system solved
+// directly (interleaved (DOF i, stage s) -> S i + s, half-width
+// S (3 + 1) - 1, pivoted band LU): exact, about 4x the cost.
 //
 // Step size: RADAU5's embedded third-order error estimate (with the
 // refinement for stiff components after a rejection), measured on the
 // displacements (norm() says why), and Gustafsson's predictive controller.
-// Dense output: quintic Hermite on q through q, v, a at both ends (a at the
-// end is stage 3, consistent with the equations).
+// Dense output: see interpolate().
 #include <cmath>
+#include <complex>
 #include <cstdio>
 
 #include "core/integrator.hpp"
+#include "core/radau_tableau.hpp"
 
 namespace slidelink {
 
 namespace {
 
-const double kS6 = std::sqrt(6.0);
-const double kC[3] = {(4.0 - kS6) / 10.0, (4.0 + kS6) / 10.0, 1.0};
-const double kA[3][3] = {{(88.0 - 7.0 * kS6) / 360.0, (296.0 - 169.0 * kS6) / 1800.0, (-2.0 + 3.0 * kS6) / 225.0},
-                         {(296.0 + 169.0 * kS6) / 1800.0, (88.0 + 7.0 * kS6) / 360.0, (-2.0 - 3.0 * kS6) / 225.0},
-                         {(16.0 - kS6) / 36.0, (16.0 + kS6) / 36.0, 1.0 / 9.0}};
-// Error estimate (RADAU5): u1 = 1 / gamma0, the real eigenvalue of a^-1; dd the weights on the stage increments.
-const double kU1 = 30.0 / (6.0 + std::cbrt(81.0) - std::cbrt(9.0));
-const double kDD[3] = {-(13.0 + 7.0 * kS6) / 3.0, (-13.0 + 7.0 * kS6) / 3.0, -1.0 / 3.0};
+using cplx = std::complex<double>;
 
-class Radau5 final : public Integrator {
+template <int S>
+class RadauIIA final : public Integrator {
+  static constexpr int K = Tableau<S>::K;
+  static constexpr int hw = S * (BandMatrix::p + 1) - 1;  // half-width of the coupled stage system
+  static constexpr int nd = S + 5;                         // dense output: conditions = coefficients
+
  public:
-  explicit Radau5(const Model& m)
-      : m_(m), dyn_(m), S_(3 * m.dofs, 3 * (BandMatrix::p + 1) - 1, 3 * (BandMatrix::p + 1) - 1), E_(m.dofs),
-        b_(Eigen::VectorXd::Zero(3 * m.dofs)), q0_(Eigen::VectorXd::Zero(m.dofs)), v0_(q0_), a0_(q0_),
-        r0_(q0_), q1_(q0_), v1_(q0_), a1_(q0_), qa_(q0_), va_(q0_), aa_(q0_), eq_(q0_), ev_(q0_),
-        zq_(q0_), mzv_(q0_), tmp_(q0_), tmp2_(q0_) {
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) {
-        aa_c_[i][j] = 0.0;
-        for (int k = 0; k < 3; ++k) aa_c_[i][j] += kA[i][k] * kA[k][j];
-      }
+  explicit RadauIIA(const Model& m)
+      : m_(m), dyn_(m), S_(S * m.dofs, hw, hw), E_(m.dofs), b_(Eigen::VectorXd::Zero(S * m.dofs)),
+        Aprev_(b_), rhs_(b_), rs_(b_), qc_(b_), vc_(b_), wr_(Eigen::VectorXd::Zero(m.dofs)),
+        q0_(Eigen::VectorXd::Zero(m.dofs)), v0_(q0_), a0_(q0_), r0_(q0_), q1_(q0_), v1_(q0_), a1_(q0_),
+        qa_(q0_), va_(q0_), aa_(q0_), eq_(q0_), ev_(q0_), zq_(q0_), mzv_(q0_), tmp_(q0_), tmp2_(q0_) {
+    for (int s = 0; s < S; ++s) Ms_[s].reserve(m.dofs), Ds_[s].reserve(m.dofs), Ks_[s].reserve(m.dofs);
+    for (int k = 1; k < K; ++k) C_[k].reserve(m.dofs), wc_[k] = Eigen::VectorXcd::Zero(m.dofs);
+    // Dense-output basis: row r of B is the condition r on the monomials theta^k.
+    Eigen::Matrix<double, nd, nd> B = Eigen::Matrix<double, nd, nd>::Zero();
+    for (int k = 0; k < nd; ++k) {
+      B(0, k) = k == 0;                                 // q(0)
+      B(1, k) = k == 1;                                 // q'(0) = h v0
+      B(2, k) = k == 2 ? 2.0 : 0.0;                     // q''(0) = h^2 a0
+      B(3, k) = 1.0;                                    // q(1)
+      B(4, k) = k;                                      // q'(1) = h v1
+      for (int j = 0; j < S; ++j)                       // q''(c_j) = h^2 A_j
+        B(5 + j, k) = k >= 2 ? k * (k - 1) * std::pow(tb_.c[j], k - 2) : 0.0;
+    }
+    const Eigen::Matrix<double, nd, nd> P = B.fullPivLu().inverse();
+    for (int k = 0; k < nd; ++k)
+      for (int r = 0; r < nd; ++r) dense_[k][r] = P(k, r);
   }
 
   StepOutcome begin_segment(const State& s, double t_end) override {
@@ -59,6 +74,8 @@ class Radau5 final : public Integrator {
     N_ = dyn_.size();
     naccpt_ = 0;
     first_ = true;
+    have_prev_ = false;
+    faccon_ = 1.0;
     const int off = dyn_.offset();
     for (int i = 0; i < N_; ++i) q0_[i] = s.q[off + i], v0_[i] = s.qd[off + i];
     if (N_ > 0) {
@@ -86,16 +103,17 @@ class Radau5 final : public Integrator {
     for (;;) {
       double h = 0.0;
       if (std::string why = trial_step(sv, t_, t_end_, h_, h); !why.empty()) return {false, why};
-      if (!solve_stages(h)) return {false, "singular stage matrix (radau5)"};
+      if (!solve_stages(h)) return {false, "singular stage matrix (radau)"};
       const double err = estimate_error(h);
 
       constexpr double safe = 0.9, facl = 5.0, facr = 1.0 / 8.0;
-      double quot = std::max(facr, std::min(facl, std::pow(err, 0.25) / safe));
+      constexpr double expo = 1.0 / (S + 1);  // the estimate is of order S
+      double quot = std::max(facr, std::min(facl, std::pow(err, expo) / safe));
       double hnew = h / quot;
       if (err <= 1.0) {
         // Gustafsson: the error history predicts the next step better than err alone.
         if (naccpt_ > 0) {
-          double facgus = (hacc_ / h) * std::pow(err * err / erracc_, 0.25) / safe;
+          double facgus = (hacc_ / h) * std::pow(err * err / erracc_, expo) / safe;
           facgus = std::max(facr, std::min(facl, facgus));
           quot = std::max(quot, facgus);
           hnew = h / quot;
@@ -113,6 +131,8 @@ class Radau5 final : public Integrator {
           qa_[i] = q0_[i], va_[i] = v0_[i], aa_[i] = a0_[i];
           q0_[i] = q1_[i], v0_[i] = v1_[i], a0_[i] = a1_[i];
         }
+        for (int i = 0; i < S * N_; ++i) Aprev_[i] = b_[i];
+        have_prev_ = true;
         dyn_.residual(q0_.data(), v0_.data(), r0_.data());  // F0 of the next step (last assembly: t_)
         // A step cut short by the segment end may shrink the proposal, not grow it.
         if (h >= h_ || hnew < h_) h_ = hnew;
@@ -128,58 +148,207 @@ class Radau5 final : public Integrator {
     }
   }
 
+  // Dense output: the polynomial in theta = (t - t0) / h of degree S + 4
+  // through q, v at both ends, a at the start and the stage accelerations
+  // (a at the end among them): local error O(h^(S+3)), which keeps the
+  // interpolant below the order-(2S-1) step error at tight tolerances where
+  // a quintic Hermite (O(h^6)) would not.
   void interpolate(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd) override {
     q.setZero();
     qd.setZero();
     const int off = dyn_.offset();
     const double h = h_last_, th = h > 0.0 ? (t - t0_) / h : 1.0;
-    const double t2 = th * th, t3 = t2 * th, t4 = t3 * th, t5 = t4 * th;
-    // Quintic Hermite basis (value, slope, curvature at 0; curvature, slope, value at 1) and d/dtheta.
-    const double H0 = 1 - 10 * t3 + 15 * t4 - 6 * t5, H1 = th - 6 * t3 + 8 * t4 - 3 * t5;
-    const double H2 = 0.5 * (t2 - 3 * t3 + 3 * t4 - t5), H3 = 0.5 * (t3 - 2 * t4 + t5);
-    const double H4 = -4 * t3 + 7 * t4 - 3 * t5, H5 = 10 * t3 - 15 * t4 + 6 * t5;
-    const double D0 = -30 * t2 + 60 * t3 - 30 * t4, D1 = 1 - 18 * t2 + 32 * t3 - 15 * t4;
-    const double D2 = 0.5 * (2 * th - 9 * t2 + 12 * t3 - 5 * t4), D3 = 0.5 * (3 * t2 - 8 * t3 + 5 * t4);
-    const double D4 = -12 * t2 + 28 * t3 - 15 * t4, D5 = -D0;
+    double phi[nd], dphi[nd];  // basis values and d/dtheta
+    for (int m = 0; m < nd; ++m) {
+      double v = 0.0, d = 0.0;
+      for (int k = nd - 1; k >= 0; --k) v = v * th + dense_[k][m];
+      for (int k = nd - 1; k >= 1; --k) d = d * th + k * dense_[k][m];
+      phi[m] = v, dphi[m] = d;
+    }
+    const double h2 = h * h;
     for (int i = 0; i < N_; ++i) {
-      q[off + i] = H0 * qa_[i] + H1 * h * va_[i] + H2 * h * h * aa_[i] + H3 * h * h * a0_[i] +
-                   H4 * h * v0_[i] + H5 * q0_[i];
-      qd[off + i] = h > 0.0 ? (D0 * qa_[i] + D1 * h * va_[i] + D2 * h * h * aa_[i] + D3 * h * h * a0_[i] +
-                               D4 * h * v0_[i] + D5 * q0_[i]) / h
-                            : v0_[i];
+      const double* A = &Aprev_[S * i];
+      double x = phi[0] * qa_[i] + phi[1] * h * va_[i] + phi[2] * h2 * aa_[i] + phi[3] * q0_[i] + phi[4] * h * v0_[i];
+      double dx = dphi[0] * qa_[i] + dphi[1] * h * va_[i] + dphi[2] * h2 * aa_[i] + dphi[3] * q0_[i] +
+                  dphi[4] * h * v0_[i];
+      for (int j = 0; j < S; ++j) x += phi[5 + j] * h2 * A[j], dx += dphi[5 + j] * h2 * A[j];
+      q[off + i] = x;
+      qd[off + i] = h > 0.0 ? dx / h : v0_[i];
     }
     dyn_.reconstruct(t, q, qd);
   }
 
  private:
-  // profiles -> assemble (at the three stage times) -> solve: the stage
-  // accelerations into b_, the step end into q1_, v1_, a1_.
+  // profiles -> assemble (at the S stage times) -> solve: the stage
+  // accelerations into b_ (interleaved), the step end into q1_, v1_, a1_.
   bool solve_stages(double h) {
     const int N = N_;
-    constexpr int p = BandMatrix::p;
-    S_.reset(3 * N);
-    for (int s = 0; s < 3; ++s) {
-      dyn_.assemble_at(t_ + kC[s] * h, /*factor_mass=*/false);
+    for (int s = 0; s < S; ++s) {
+      dyn_.assemble_at(t_ + tb_.c[s] * h, /*factor_mass=*/false);
       ++stats_.rhs_evals;
       const System& sys = dyn_.system();
-      for (int i = 0; i < N; ++i) tmp_[i] = q0_[i] + kC[s] * h * v0_[i];
-      dyn_.residual(tmp_.data(), v0_.data(), tmp2_.data());  // f - D v0 - K (q0 + c h v0)
-      for (int i = 0; i < N; ++i) b_[3 * i + s] = tmp2_[i];
+      Ms_[s] = sys.M, Ks_[s] = sys.K;
+      if (sys.has_D) Ds_[s] = sys.D;
+      for (int i = 0; i < N; ++i) tmp_[i] = q0_[i] + tb_.c[s] * h * v0_[i];
+      dyn_.residual(tmp_.data(), v0_.data(), rhs_.data() + s * N);  // f - D v0 - K (q0 + c h v0)
+    }
+    has_D_ = dyn_.system().has_D;
+    // The blocks on the step-end matrices; E_ (the real one) also serves the error estimate.
+    const System& sys = dyn_.system();
+    constexpr int p = BandMatrix::p;
+    const double mu0 = tb_.u1 / h;
+    cplx mu[K];
+    for (int k = 1; k < K; ++k) mu[k] = 1.0 / (h * tb_.lam[k]), C_[k].reset(N);
+    E_.reset(N);
+    for (int i = 0; i < N; ++i)
+      for (int j = std::max(0, i - p); j <= std::min(N - 1, i + p); ++j) {
+        const double Mij = sys.M(i, j), Kij = sys.K(i, j), Dij = has_D_ ? sys.D(i, j) : 0.0;
+        E_(i, j) = mu0 * mu0 * Mij + mu0 * Dij + Kij;
+        for (int k = 1; k < K; ++k) C_[k](i, j) = mu[k] * mu[k] * Mij + mu[k] * Dij + Kij;
+      }
+    e_factored_ = E_.factor();
+    bool ok = e_factored_ && m_.solver.stage_solve == StageSolve::transformed;
+    for (int k = 1; k < K && ok; ++k) ok = C_[k].factor();
+    if (!(ok && newton(h))) {
+      ++stats_.direct_solves;
+      if (!solve_direct(h)) return false;
+    }
+    for (int i = 0; i < N; ++i) {
+      const double* A = &b_[S * i];
+      double dq = 0.0, dv = 0.0;
+      for (int j = 0; j < S; ++j) dq += tb_.a2[S - 1][j] * A[j], dv += tb_.a[S - 1][j] * A[j];
+      q1_[i] = q0_[i] + h * v0_[i] + h * h * dq;
+      v1_[i] = v0_[i] + h * dv;
+      a1_[i] = A[S - 1];
+    }
+    return true;
+  }
+
+  // Simplified Newton on the transformed system (RADAU5's stopping rule):
+  // false if it does not converge fast enough, leaving the step to the
+  // direct solve.
+  bool newton(double h) {
+    const int N = N_;
+    const SolverDef& sv = m_.solver;
+    constexpr double uround = 1e-16;
+    constexpr int nit = 7;
+    const double fnewt = std::max(10.0 * uround / sv.rtol, std::min(0.03, std::sqrt(sv.rtol)));
+    initial_guess(h);
+    faccon_ = std::pow(std::max(faccon_, uround), 0.8);
+    double dynold = 0.0, theta = 0.0;
+    const double mu0 = tb_.u1 / h;
+    cplx mu2[K];  // mu_k^2: the complex blocks' solutions scaled back to accelerations
+    for (int k = 1; k < K; ++k) mu2[k] = 1.0 / (h * h * tb_.lam[k] * tb_.lam[k]);
+    for (int it = 0; it < nit; ++it) {
+      ++stats_.newton_iters;
+      // Stage residuals R_s = rhs_s - M_s A_s - h D_s a_sj A_j - h^2 K_s (a^2)_sj A_j.
+      for (int s = 0; s < S; ++s)
+        for (int i = 0; i < N; ++i) {
+          const double* A = &b_[S * i];
+          double dq = 0.0, dv = 0.0;
+          for (int j = 0; j < S; ++j) dq += tb_.a2[s][j] * A[j], dv += tb_.a[s][j] * A[j];
+          rs_[s * N + i] = A[s];  // stage-major copies for the products
+          qc_[s * N + i] = h * h * dq;
+          vc_[s * N + i] = h * dv;
+        }
+      for (int s = 0; s < S; ++s) {
+        double* R = &rs_[s * N];
+        Ms_[s].multiply(R, tmp_.data());
+        Ks_[s].multiply(&qc_[s * N], tmp2_.data());
+        for (int i = 0; i < N; ++i) R[i] = rhs_[s * N + i] - tmp_[i] - tmp2_[i];
+        if (has_D_) {
+          Ds_[s].multiply(&vc_[s * N], tmp_.data());
+          for (int i = 0; i < N; ++i) R[i] -= tmp_[i];
+        }
+      }
+      // dA = V blockdiag(lambda-blocks)^-1 V^-1 R.
+      for (int i = 0; i < N; ++i) {
+        double w = 0.0;
+        for (int s = 0; s < S; ++s) w += tb_.Vi[0][s].real() * rs_[s * N + i];
+        wr_[i] = w;
+        for (int k = 1; k < K; ++k) {
+          cplx wc = 0.0;
+          for (int s = 0; s < S; ++s) wc += tb_.Vi[k][s] * rs_[s * N + i];
+          wc_[k][i] = wc;
+        }
+      }
+      E_.solve(wr_.data());
+      for (int k = 1; k < K; ++k) C_[k].solve(wc_[k].data());
+      double dyno = 0.0;
+      for (int i = 0; i < N; ++i) {
+        const double sq = sv.atol + sv.rtol * std::abs(q0_[i]);
+        const double xr = mu0 * mu0 * wr_[i];
+        cplx xc[K];
+        for (int k = 1; k < K; ++k) xc[k] = mu2[k] * wc_[k][i];
+        for (int s = 0; s < S; ++s) {
+          double d = tb_.V[s][0].real() * xr;
+          for (int k = 1; k < K; ++k) d += 2.0 * (tb_.V[s][k] * xc[k]).real();
+          b_[S * i + s] += d;
+          const double e = h * h * d / sq;
+          dyno += e * e;
+        }
+      }
+      dyno = std::sqrt(dyno / (S * N));
+      if (!std::isfinite(dyno)) return false;
+      if (it > 0) {
+        theta = dyno / dynold;
+        if (theta >= 0.99) return false;
+        faccon_ = theta / (1.0 - theta);
+        if (faccon_ * dyno * std::pow(theta, nit - 1 - it) / fnewt >= 1.0) return false;
+      }
+      dynold = std::max(dyno, uround);
+      if (faccon_ * dyno <= fnewt) return true;
+    }
+    return false;
+  }
+
+  // Stage accelerations extrapolated from the last step's collocation
+  // polynomial of a (through a at its start and its stages); a0 at a segment start.
+  void initial_guess(double h) {
+    const int N = N_;
+    if (!have_prev_) {
+      for (int i = 0; i < N; ++i)
+        for (int s = 0; s < S; ++s) b_[S * i + s] = a0_[i];
+      return;
+    }
+    double x[S + 1], w[S][S + 1];
+    x[0] = 0.0;
+    for (int j = 0; j < S; ++j) x[j + 1] = tb_.c[j];
+    for (int s = 0; s < S; ++s) {
+      const double xs = 1.0 + tb_.c[s] * h / h_last_;
+      for (int j = 0; j <= S; ++j) {
+        double l = 1.0;
+        for (int m = 0; m <= S; ++m)
+          if (m != j) l *= (xs - x[m]) / (x[j] - x[m]);
+        w[s][j] = l;
+      }
+    }
+    for (int i = 0; i < N; ++i) {
+      const double* Ap = &Aprev_[S * i];
+      for (int s = 0; s < S; ++s) {
+        double g = w[s][0] * aa_[i];
+        for (int j = 0; j < S; ++j) g += w[s][j + 1] * Ap[j];
+        b_[S * i + s] = g;
+      }
+    }
+  }
+
+  // The coupled S N x S N stage system, interleaved, solved exactly.
+  bool solve_direct(double h) {
+    const int N = N_;
+    constexpr int p = BandMatrix::p;
+    S_.reset(S * N);
+    for (int s = 0; s < S; ++s) {
+      for (int i = 0; i < N; ++i) b_[S * i + s] = rhs_[s * N + i];
       for (int i = 0; i < N; ++i)
         for (int k = std::max(0, i - p); k <= std::min(N - 1, i + p); ++k) {
-          const double Mik = sys.M(i, k), Kik = sys.K(i, k), Dik = sys.has_D ? sys.D(i, k) : 0.0;
-          for (int j = 0; j < 3; ++j)
-            S_(3 * i + s, 3 * k + j) = (s == j ? Mik : 0.0) + h * kA[s][j] * Dik + h * h * aa_c_[s][j] * Kik;
+          const double Mik = Ms_[s](i, k), Kik = Ks_[s](i, k), Dik = has_D_ ? Ds_[s](i, k) : 0.0;
+          for (int j = 0; j < S; ++j)
+            S_(S * i + s, S * k + j) = (s == j ? Mik : 0.0) + h * tb_.a[s][j] * Dik + h * h * tb_.a2[s][j] * Kik;
         }
     }
     if (!S_.factor()) return false;
     S_.solve(b_.data());
-    for (int i = 0; i < N; ++i) {
-      const double* A = &b_[3 * i];
-      q1_[i] = q0_[i] + h * v0_[i] + h * h * (aa_c_[2][0] * A[0] + aa_c_[2][1] * A[1] + aa_c_[2][2] * A[2]);
-      v1_[i] = v0_[i] + h * (kA[2][0] * A[0] + kA[2][1] * A[1] + kA[2][2] * A[2]);
-      a1_[i] = A[2];
-    }
     return true;
   }
 
@@ -189,28 +358,23 @@ class Radau5 final : public Integrator {
   // e_v = s e_q - c_q, s = u1 / h. Scaled RMS norm over (q, v).
   double estimate_error(double h) {
     const int N = N_;
-    const System& sys = dyn_.system();  // assembled at the step end (c_3 = 1)
-    const double sg = kU1 / h;
+    const System& sys = dyn_.system();  // assembled at the step end (c_S = 1)
+    const double sg = tb_.u1 / h;
     for (int i = 0; i < N; ++i) {
-      const double* A = &b_[3 * i];
+      const double* A = &b_[S * i];
       double zq = 0.0, zv = 0.0;
-      for (int s = 0; s < 3; ++s) {
-        const double Zq = kC[s] * h * v0_[i] + h * h * (aa_c_[s][0] * A[0] + aa_c_[s][1] * A[1] + aa_c_[s][2] * A[2]);
-        const double Zv = h * (kA[s][0] * A[0] + kA[s][1] * A[1] + kA[s][2] * A[2]);
-        zq += kDD[s] * Zq;
-        zv += kDD[s] * Zv;
+      for (int s = 0; s < S; ++s) {
+        double dq = 0.0, dv = 0.0;
+        for (int j = 0; j < S; ++j) dq += tb_.a2[s][j] * A[j], dv += tb_.a[s][j] * A[j];
+        zq += tb_.dd[s] * (tb_.c[s] * h * v0_[i] + h * h * dq);
+        zv += tb_.dd[s] * h * dv;
       }
       zq_[i] = zq / h;
       tmp_[i] = zv / h;
     }
     sys.M.multiply(tmp_.data(), mzv_.data());
     for (int i = 0; i < N; ++i) eq_[i] = v0_[i] + zq_[i], ev_[i] = r0_[i] + mzv_[i];  // c = F0 + Mbar z
-    E_.reset(N);
-    constexpr int p = BandMatrix::p;
-    for (int i = 0; i < N; ++i)
-      for (int k = std::max(0, i - p); k <= std::min(N - 1, i + p); ++k)
-        E_(i, k) = sg * sg * sys.M(i, k) + sys.K(i, k) + (sys.has_D ? sg * sys.D(i, k) : 0.0);
-    if (!E_.factor()) return 1e10;
+    if (!e_factored_) return 1e10;
     solve_estimate(sg);
     double err = norm(h);
     if (err >= 1.0 && (first_ || rejected_last_)) {
@@ -265,11 +429,20 @@ class Radau5 final : public Integrator {
     return std::sqrt(e / (2.0 * N_));
   }
 
+  static inline const Tableau<S> tb_{};
   const Model& m_;
   Dynamics dyn_;
-  PivotedBandMatrix S_;  // 3N x 3N stage matrix, interleaved [kg ...]
-  BandMatrix E_;         // N x N error-estimate matrix s^2 M + s D + K [N/m ...]
-  Eigen::VectorXd b_;    // 3N: stage right-hand sides, then stage accelerations A (interleaved) [m/s^2 ...]
+  BandMatrix Ms_[S], Ds_[S], Ks_[S];  // N x N: M, D, K at each stage time [kg, kg/s, N/m ...]
+  PivotedBandMatrix S_;  // S N x S N coupled stage matrix, interleaved (direct fallback) [kg ...]
+  BandMatrix E_;         // N x N real block u1^2/h^2 M + u1/h D + K, also the error estimate's [N/m ...]
+  ComplexBandMatrix C_[K];  // N x N complex blocks mu^2 M + mu D + K, k >= 1 [N/m ...]
+  Eigen::VectorXd b_;     // S N: stage accelerations A, interleaved [m/s^2 ...]
+  Eigen::VectorXd Aprev_; // S N: the last accepted step's A (initial guess) [m/s^2 ...]
+  Eigen::VectorXd rhs_;   // S N, stage-major: f - D v0 - K (q0 + c h v0) at each stage [N ...]
+  Eigen::VectorXd rs_;    // S N, stage-major: Newton residuals [N ...]
+  Eigen::VectorXd qc_, vc_;  // S N, stage-major: h^2 (a^2 A)_s, h (a A)_s [m, m/s ...]
+  Eigen::VectorXd wr_;    // N: transformed residual, real block [N ...]
+  Eigen::VectorXcd wc_[K];  // N: transformed residuals, complex blocks [N ...]
   Eigen::VectorXd q0_, v0_, a0_;  // N: state and acceleration at t_ [m, m/s, m/s^2 ...]
   Eigen::VectorXd r0_;            // N: f - D v - K q at t_ (= M a) [N ...]
   Eigen::VectorXd q1_, v1_, a1_;  // N: step end candidate
@@ -277,16 +450,18 @@ class Radau5 final : public Integrator {
   Eigen::VectorXd eq_, ev_;       // N: error estimate, q and v parts [m, m/s ...]
   Eigen::VectorXd zq_, mzv_;      // N: sum_i dd_i Z_i / h, q part and M times the v part
   Eigen::VectorXd tmp_, tmp2_;    // N scratch
-  double aa_c_[3][3];             // a^2, the Radau matrix squared
   int N_ = 0;
   long naccpt_ = 0;
-  bool first_ = true, rejected_last_ = false;
+  bool first_ = true, rejected_last_ = false, have_prev_ = false, has_D_ = false, e_factored_ = false;
+  double dense_[nd][nd];  // dense-output basis: coefficient of theta^k in the basis function of datum r
+  double faccon_ = 1.0;  // Newton: theta / (1 - theta) of the last sweep
   double t_ = 0, t_end_ = 0, t0_ = 0, h_ = 0, h_last_ = 0;
   double hacc_ = 0, erracc_ = 1e-2;  // last accepted step and its error (Gustafsson)
 };
 
 }  // namespace
 
-std::unique_ptr<Integrator> make_radau5(const Model& m) { return std::make_unique<Radau5>(m); }
+std::unique_ptr<Integrator> make_radau5(const Model& m) { return std::make_unique<RadauIIA<3>>(m); }
+std::unique_ptr<Integrator> make_radau9(const Model& m) { return std::make_unique<RadauIIA<5>>(m); }
 
 }  // namespace slidelink

@@ -132,6 +132,8 @@ RunResult simulate(const Model& m, double interval, const Observer& observe, Int
   res.stats.steps = st.steps;
   res.stats.rejected = st.rejected;
   res.stats.rhs_evals = st.rhs_evals;
+  res.stats.newton_iters = st.newton_iters;
+  res.stats.direct_solves = st.direct_solves;
   res.stats.h_min = st.h_min;
   res.stats.h_max = st.h_max;
   return res;

@@ -25,6 +25,8 @@ struct RunStats {
   long steps = 0;             // accepted steps
   long rejected = 0;          // rejected steps (adaptive methods)
   long rhs_evals = 0;         // right-hand side or matrix assemblies
+  long newton_iters = 0;      // radau: simplified-Newton sweeps on the transformed stage system
+  long direct_solves = 0;     // radau: steps whose stages fell back to the coupled direct solve
   double h_min = 0.0, h_max = 0.0;  // smallest/largest accepted step [s]
   int segments = 0;           // mesh-status segments (events + 1)
 };

@@ -78,7 +78,7 @@ TEST_CASE("generalized-alpha converges at second order in dt to the dopri5 refer
 }
 
 TEST_CASE("determinism: two runs give bit-identical traces") {
-  for (std::string method : {"generalized_alpha", "dopri5", "radau5"}) {
+  for (std::string method : {"generalized_alpha", "dopri5", "radau5", "radau9"}) {
     const Model m = load_case(test::repo_path("cases/fig13_config2_forward_endmass.json"), {"solver.method=" + method});
     const test::Trace a = test::run_trace(m), b = test::run_trace(m);
     REQUIRE(a.tip.size() == b.tip.size());
@@ -87,7 +87,7 @@ TEST_CASE("determinism: two runs give bit-identical traces") {
 }
 
 TEST_CASE("the step loop does not allocate") {
-  for (std::string method : {"generalized_alpha", "dopri5", "radau5"})
+  for (std::string method : {"generalized_alpha", "dopri5", "radau5", "radau9"})
     for (std::string form : {"paper", "consistent"}) {
       const Model m = load_case(test::repo_path("cases/fig13_config2_forward_endmass.json"),
                                 {"solver.method=" + method, "formulation=" + form});

@@ -1,6 +1,7 @@
-// radau5 (core/radau.cpp): its banded pivoted solver against dense LU, its
-// accuracy against the exact modal solution and a tight dopri5 run, the
-// tolerance it keeps, and its L-stability on the stiff exit node.
+// radau5 and radau9 (core/radau.cpp): the banded pivoted solver against
+// dense LU, the tableaus against closed forms, accuracy against the exact
+// modal solution and a tight dopri5 run, the transformed Newton stage solve
+// against the coupled direct one, and L-stability on the stiff exit node.
 #include <doctest/doctest.h>
 
 #include <Eigen/LU>
@@ -11,6 +12,7 @@
 #include "core/band.hpp"
 #include "core/convergence.hpp"
 #include "core/modal.hpp"
+#include "core/radau_tableau.hpp"
 #include "tests/support.hpp"
 
 using namespace slidelink;
@@ -38,52 +40,128 @@ TEST_CASE("pivoted band LU solves like dense LU, also with zero diagonal entries
   }
 }
 
-TEST_CASE("radau5 against the exact modal solution of a 2 s free vibration: error within 20 rtol and falling faster than rtol") {
-  // Measured (max |radau5 - exact| / peak, n = 4): rtol 1e-4: 6.5e-4, 1e-6: 3.5e-6, 1e-8: 1.7e-8.
+TEST_CASE("Radau IIA tableaus from their definition: S = 3 equals RADAU5's closed forms, S = 5 has order 9 and a = V diag(lambda) V^-1") {
+  const double s6 = std::sqrt(6.0);
+  const Tableau<3> t3;
+  const double c[3] = {(4.0 - s6) / 10.0, (4.0 + s6) / 10.0, 1.0};
+  const double a[3][3] = {{(88.0 - 7.0 * s6) / 360.0, (296.0 - 169.0 * s6) / 1800.0, (-2.0 + 3.0 * s6) / 225.0},
+                          {(296.0 + 169.0 * s6) / 1800.0, (88.0 + 7.0 * s6) / 360.0, (-2.0 - 3.0 * s6) / 225.0},
+                          {(16.0 - s6) / 36.0, (16.0 + s6) / 36.0, 1.0 / 9.0}};
+  const double dd[3] = {-(13.0 + 7.0 * s6) / 3.0, (-13.0 + 7.0 * s6) / 3.0, -1.0 / 3.0};
+  for (int i = 0; i < 3; ++i) {
+    CHECK(t3.c[i] == doctest::Approx(c[i]).epsilon(1e-14));
+    CHECK(t3.dd[i] == doctest::Approx(dd[i]).epsilon(1e-12));
+    for (int j = 0; j < 3; ++j) CHECK(t3.a[i][j] == doctest::Approx(a[i][j]).epsilon(1e-13));
+  }
+  CHECK(t3.u1 == doctest::Approx(30.0 / (6.0 + std::cbrt(81.0) - std::cbrt(9.0))).epsilon(1e-13));
+  // a^-1's complex pair (RADAU5's alpha +- i beta) and the sign convention Im(1 / lambda) > 0.
+  const std::complex<double> inv = 1.0 / t3.lam[1];
+  CHECK(inv.real() == doctest::Approx(2.681082873627752).epsilon(1e-12));
+  CHECK(inv.imag() == doctest::Approx(3.050430199247411).epsilon(1e-12));
+
+  const Tableau<5> t5;
+  // Order 2S - 1 = 9: b = last row of a integrates t^k exactly for k <= 8.
+  for (int k = 0; k <= 8; ++k) {
+    double q = 0.0;
+    for (int j = 0; j < 5; ++j) q += t5.a[4][j] * std::pow(t5.c[j], k);
+    CHECK(q == doctest::Approx(1.0 / (k + 1)).epsilon(1e-13));
+  }
+  // The kept eigenpairs reproduce a applied to any vector.
+  for (int j = 0; j < 5; ++j) {  // a e_j = sum_k w_k Re(V_k lambda_k Vi_kj), w = 1 (real), 2 (pairs)
+    for (int i = 0; i < 5; ++i) {
+      double aij = (t5.V[i][0] * t5.lam[0] * t5.Vi[0][j]).real();
+      for (int k = 1; k < 3; ++k) aij += 2.0 * (t5.V[i][k] * t5.lam[k] * t5.Vi[k][j]).real();
+      CHECK(aij == doctest::Approx(t5.a[i][j]).epsilon(1e-11));
+    }
+  }
+  CHECK(std::abs(t5.V[0][0].imag()) + std::abs(t5.Vi[0][0].imag()) < 1e-14);
+  for (int k = 1; k < 3; ++k) CHECK((1.0 / t5.lam[k]).imag() > 0.0);
+}
+
+TEST_CASE("radau5 and radau9 against the exact modal solution of a 2 s free vibration: error within 20 rtol and falling faster than rtol") {
+  // Measured (max |error| / peak, n = 4) at rtol 1e-4 / 1e-6 / 1e-8:
+  // radau5 6.5e-4, 3.5e-6, 1.7e-8 (1351, 4409, 13286 steps);
+  // radau9 6.3e-5, 6.9e-8, 9.6e-10 (614, 1339, 2725 steps).
   const Model base = load_case(test::repo_path("cases/stress/free_vibration_1000s.json"), {"duration=2"});
   std::string why;
   const auto ex = exact_lti_tip_trace(base, base.output_interval, &why);
   INFO(why);
   REQUIRE(ex.has_value());
-  double prev = 1.0;
-  for (double rtol : {1e-4, 1e-6, 1e-8}) {
-    Model m = base;
-    m.solver.method = Method::radau5, m.solver.rtol = rtol, m.solver.atol = 1e-3 * rtol;
-    const TipTrace tr = tip_trace(m, m.output_interval);
-    REQUIRE(tr.result.ok);
-    const ErrorMetrics e = error_metrics(tr.tip, ex->tip);
-    const double rel = e.max_abs / e.peak_ref;
-    INFO("rtol " << rtol << ": max error / peak " << rel << " (" << tr.result.stats.steps << " steps)");
-    CHECK(rel < 20.0 * rtol);
-    CHECK(rel < prev / 100.0);  // measured ~200x per two decades: error ~ rtol^(5/4) (estimate of order 4 in h, method of order 5)
-    prev = rel;
+  for (Method method : {Method::radau5, Method::radau9}) {
+    double prev = 1.0;
+    for (double rtol : {1e-4, 1e-6, 1e-8}) {
+      Model m = base;
+      m.solver.method = method, m.solver.rtol = rtol, m.solver.atol = 1e-3 * rtol;
+      const TipTrace tr = tip_trace(m, m.output_interval);
+      REQUIRE(tr.result.ok);
+      const ErrorMetrics e = error_metrics(tr.tip, ex->tip);
+      const double rel = e.max_abs / e.peak_ref;
+      INFO(std::string(to_string(method)) << " rtol " << rtol << ": max error / peak " << rel << " (" << tr.result.stats.steps
+                             << " steps)");
+      CHECK(rel < 20.0 * rtol);
+      // radau5 ~200x per two decades: error ~ rtol^(5/4) (estimate of order 4
+      // in h, method of order 5); radau9 900x, then 72x.
+      CHECK(rel < prev / (method == Method::radau5 ? 100.0 : 30.0));
+      prev = rel;
+    }
   }
 }
 
-TEST_CASE("radau5 at rtol 1e-8 agrees with dopri5 at rtol 1e-12 on fig04 (paper) and fig07 (consistent) within 3e-7 of peak") {
-  // Measured: fig04 1.1e-7, fig07 8.6e-8.
+TEST_CASE("radau5 and radau9 at rtol 1e-8 agree with dopri5 at rtol 1e-12 on fig04 (paper) and fig07 (consistent) within 3e-7 of peak") {
+  // Measured: radau5 fig04 1.1e-7, fig07 8.6e-8; radau9 7.8e-9, 2.5e-9.
   for (const char* c : {"cases/fig04_deploy.json", "cases/fig07_deploy_rotate.json"}) {
     const std::string form = std::string(c).find("fig07") != std::string::npos ? "consistent" : "paper";
-    const Model r = load_case(test::repo_path(c), {"formulation=" + form, "solver.method=radau5", "solver.rtol=1e-8",
-                                                   "solver.atol=1e-11"});
     const Model d = load_case(test::repo_path(c), {"formulation=" + form, "solver.method=dopri5", "solver.rtol=1e-12",
                                                    "solver.atol=1e-15"});
-    const TipTrace a = tip_trace(r, r.output_interval), b = tip_trace(d, d.output_interval);
-    REQUIRE(a.result.ok);
+    const TipTrace b = tip_trace(d, d.output_interval);
     REQUIRE(b.result.ok);
-    const ErrorMetrics e = error_metrics(a.tip, b.tip);
-    INFO(std::string(c) << " " << form << ": max difference / peak " << e.max_abs / e.peak_ref);
-    CHECK(e.max_abs / e.peak_ref < 3e-7);
+    for (const char* method : {"radau5", "radau9"}) {
+      const Model r = load_case(test::repo_path(c), {"formulation=" + form, std::string("solver.method=") + method,
+                                                     "solver.rtol=1e-8", "solver.atol=1e-11"});
+      const TipTrace a = tip_trace(r, r.output_interval);
+      REQUIRE(a.result.ok);
+      const ErrorMetrics e = error_metrics(a.tip, b.tip);
+      INFO(std::string(method) << " " << c << " " << form << ": max difference / peak " << e.max_abs / e.peak_ref);
+      CHECK(e.max_abs / e.peak_ref < 3e-7);
+    }
   }
 }
 
-TEST_CASE("radau5 is L-stable: the stiff exit node does not bound its step as it bounds dopri5's") {
+TEST_CASE("radau stage solves: the transformed simplified Newton agrees with the coupled direct solve, and falls back to it on the stiff exit node") {
+  // fig07 (consistent, rotating, end mass-free; time-varying M, K) and
+  // fig04 without the quasi-static rule (the stiff exit node: the sweeps
+  // contract too slowly right after a release and the step goes direct).
+  for (const char* method : {"radau5", "radau9"})
+    for (const char* c : {"cases/fig07_deploy_rotate.json", "cases/fig04_deploy.json"}) {
+      const std::vector<std::string> base = {std::string("solver.method=") + method, "solver.rtol=1e-6", "solver.atol=1e-9",
+                                             std::string("solver.quasi_static_length=") + (std::string(c).find("fig04") != std::string::npos ? "0" : "-1")};
+      auto with = [&](const char* how) {
+        auto s = base;
+        s.push_back(std::string("solver.stage_solve=") + how);
+        return tip_trace(load_case(test::repo_path(c), s), 0.005);
+      };
+      const TipTrace tr = with("transformed"), co = with("coupled");
+      REQUIRE(tr.result.ok);
+      REQUIRE(co.result.ok);
+      const double d = error_metrics(tr.tip, co.tip).max_abs / co.peak();
+      const RunStats &st = tr.result.stats, &sc = co.result.stats;
+      INFO(std::string(method) << " " << c << ": transformed " << st.steps << " steps, " << st.newton_iters << " sweeps, "
+                  << st.direct_solves << " direct; coupled " << sc.steps << " steps; difference " << d << " of peak");
+      CHECK(sc.direct_solves == sc.steps + sc.rejected);
+      CHECK(sc.newton_iters == 0);
+      CHECK(d < 1e-6);  // measured 2e-9 .. 3e-8
+      if (std::string(c).find("fig04") != std::string::npos) CHECK(st.direct_solves > 0);  // measured 4 (radau5), 19 (radau9)
+    }
+}
+
+TEST_CASE("radau5 and radau9 are L-stable: the stiff exit node does not bound their step as it bounds dopri5's") {
   // Without the quasi-static rule the transition stiffness EI/eps^3 right
   // after a release puts an eigenvalue near 1e6 rad/s on the n = 4 mesh:
   // dopri5 must keep h |lambda| inside its stability region, radau5 only
   // follows accuracy. Measured on fig04 (error: max / peak against dopri5 at
   // rtol 1e-9): dopri5 rtol 1e-3: 23832 steps, 1.3e-3 (rtol 1e-2: blows up at
-  // t = 0.017 s); radau5 rtol 1e-4: 1259 steps, 7.0e-4; rtol 1e-2: 78 steps, 2.9e-2.
+  // t = 0.017 s); radau5 rtol 1e-4: 1259 steps, 7.0e-4; rtol 1e-2: 78 steps,
+  // 2.9e-2; radau9 rtol 1e-4: 1200 steps, 6.7e-5; rtol 1e-2: 88 steps, 5.1e-3.
   auto with = [](const char* method, double rtol) {
     char rt[48], at[48];
     std::snprintf(rt, sizeof rt, "solver.rtol=%g", rtol);
@@ -94,20 +172,23 @@ TEST_CASE("radau5 is L-stable: the stiff exit node does not bound its step as it
   };
   const TipTrace ref = with("dopri5", 1e-9);
   REQUIRE(ref.result.ok);
-  const TipTrace r3 = with("radau5", 1e-4), d3 = with("dopri5", 1e-3), r2 = with("radau5", 1e-2), d2 = with("dopri5", 1e-2);
-  REQUIRE(r3.result.ok);
+  const TipTrace d3 = with("dopri5", 1e-3), d2 = with("dopri5", 1e-2);
   REQUIRE(d3.result.ok);
-  REQUIRE(r2.result.ok);
-  const double er3 = error_metrics(r3.tip, ref.tip).max_abs / ref.peak();
   const double ed3 = error_metrics(d3.tip, ref.tip).max_abs / ref.peak();
-  const double er2 = error_metrics(r2.tip, ref.tip).max_abs / ref.peak();
-  INFO("radau5 rtol 1e-4: " << r3.result.stats.steps << " steps, error " << er3 << "; dopri5 rtol 1e-3: "
-                            << d3.result.stats.steps << " steps, error " << ed3);
-  INFO("rtol 1e-2: radau5 " << r2.result.stats.steps << " steps, error " << er2 << "; dopri5 "
-                            << (d2.result.ok ? "ok" : d2.result.failure));
-  CHECK(5 * r3.result.stats.steps < d3.result.stats.steps);
-  CHECK(er3 < ed3);
-  CHECK(er2 < 5e-2);
-  CHECK(r2.result.stats.steps < 500);
-  CHECK((!d2.result.ok || d2.result.stats.steps > 10 * r2.result.stats.steps));
+  for (const char* method : {"radau5", "radau9"}) {
+    const TipTrace r3 = with(method, 1e-4), r2 = with(method, 1e-2);
+    REQUIRE(r3.result.ok);
+    REQUIRE(r2.result.ok);
+    const double er3 = error_metrics(r3.tip, ref.tip).max_abs / ref.peak();
+    const double er2 = error_metrics(r2.tip, ref.tip).max_abs / ref.peak();
+    INFO(std::string(method) << " rtol 1e-4: " << r3.result.stats.steps << " steps, error " << er3
+                             << "; dopri5 rtol 1e-3: " << d3.result.stats.steps << " steps, error " << ed3);
+    INFO("rtol 1e-2: " << std::string(method) << " " << r2.result.stats.steps << " steps, error " << er2 << "; dopri5 "
+                       << (d2.result.ok ? "ok" : d2.result.failure));
+    CHECK(5 * r3.result.stats.steps < d3.result.stats.steps);
+    CHECK(er3 < ed3);
+    CHECK(er2 < 5e-2);
+    CHECK(r2.result.stats.steps < 500);
+    CHECK((!d2.result.ok || d2.result.stats.steps > 10 * r2.result.stats.steps));
+  }
 }
