@@ -1,7 +1,11 @@
-// Radau IIA, three stages, order 5, L-stable (Hairer & Wanner, "RADAU5"),
-// for M a + D v + K q = f. L-stability is the point: the transition
-// element's stiff mode (EI/eps^3) no longer bounds the step as it does
-// dopri5's, and the order is 5 where generalized-alpha's is 2.
+// Radau IIA with S stages, order 2S - 1, L-stable (Hairer & Wanner,
+// RADAU5 / RADAU): radau5 (S = 3) and radau9 (S = 5, the default), for
+// M a + D v + K q = f. L-stability is the point: the transition element's
+// stiff mode (EI/eps^3) no longer bounds the step as it does dopri5's. The
+// order is what wins at tight tolerances, where the step is bounded by
+// accuracy on the mesh's top modes (work_precision, paper cases: radau9
+// takes 1.6-13x fewer steps than radau5 for the same error from 1e-6 to
+// 1e-9 of peak, at 1.2-2.3x the cost per step).
 //
 // Unknowns: the stage accelerations A_s (s = 1..S) of the active DOFs. With
 // y = (q, v) and the Radau matrix a,
@@ -18,9 +22,10 @@
 // that follow only correct for M, D, K, f changing over the step. A sweep
 // that contracts too slowly falls back to the coupled system solved
 // directly (interleaved (DOF i, stage s) -> S i + s, half-width
-// S (3 + 1) - 1, pivoted band LU): exact, about 4x the cost.
+// S (3 + 1) - 1, pivoted band LU): exact, and per step 1.3-1.7x the cost
+// for radau5, 2.1-2.5x for radau9 (bench_cases fig07).
 //
-// Step size: RADAU5's embedded third-order error estimate (with the
+// Step size: RADAU5's embedded estimate of order S (with the
 // refinement for stiff components after a rejection), measured on the
 // displacements (norm() says why), and Gustafsson's predictive controller.
 // Dense output: see interpolate().
