@@ -251,6 +251,15 @@ void plot_case(const CaseResult& c, bool total, const std::string& path) {
 }
 #endif
 
+// The Method whose to_string() is name (names come from the list above).
+Method method_named(const std::string& name) {
+  for (Method x : {Method::generalized_alpha, Method::dopri5, Method::cvode_bdf, Method::cvode_adams, Method::radau5,
+                   Method::radau9})
+    if (name == to_string(x)) return x;
+  std::fprintf(stderr, "work_precision: unknown method %s\n", name.c_str());
+  std::exit(2);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -335,11 +344,7 @@ int main(int argc, char** argv) {
           const int npts = ga ? 13 : static_cast<int>(rtols.size());
           for (int k = 0; k < npts; ++k) {
             Model m = base;
-            m.solver.method = ga ? Method::generalized_alpha
-                              : meth == "dopri5" ? Method::dopri5
-                              : meth == "radau5" ? Method::radau5
-                              : meth == "radau9" ? Method::radau9
-                              : meth == "cvode_bdf" ? Method::cvode_bdf : Method::cvode_adams;
+            m.solver.method = method_named(meth);
             Point p;
             p.integrator = curve;
             if (ga) {

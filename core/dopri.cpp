@@ -51,10 +51,7 @@ class Dopri5 final : public Integrator {
   StepOutcome step(State& s) override {
     const int off = dyn_.offset(), n2 = 2 * N_;
     if (N_ == 0) {
-      t0_ = t_;
-      h_last_ = t_end_ - t_;
-      t_ = s.t = t_end_;
-      record_step(h_last_);
+      pass_empty_segment(s, t_, t_end_, t0_, h_last_);
       return {};
     }
     const SolverDef& sv = m_.solver;

@@ -35,6 +35,14 @@ class Integrator {
   // to land exactly on the segment end t_end. Empty cause, or the failure
   // (step-size collapse below solver.h_min, the solver.max_steps limit).
   std::string trial_step(const SolverDef& sv, double t, double t_end, double h_prop, double& h) const;
+  // A segment with no integrated DOFs (the whole beam inside the hub): one
+  // step to its end; t0 and h_last describe it for interpolate().
+  void pass_empty_segment(State& s, double& t, double t_end, double& t0, double& h_last) {
+    t0 = t;
+    h_last = t_end - t;
+    t = s.t = t_end;
+    record_step(h_last);
+  }
   void record_step(double h) {
     ++stats_.steps;
     stats_.h_min = stats_.steps == 1 ? h : std::min(stats_.h_min, h);

@@ -98,10 +98,7 @@ class RadauIIA final : public Integrator {
   StepOutcome step(State& s) override {
     const int off = dyn_.offset();
     if (N_ == 0) {
-      t0_ = t_;
-      h_last_ = t_end_ - t_;
-      t_ = s.t = t_end_;
-      record_step(h_last_);
+      pass_empty_segment(s, t_, t_end_, t0_, h_last_);
       return {};
     }
     const SolverDef& sv = m_.solver;
@@ -136,7 +133,7 @@ class RadauIIA final : public Integrator {
           qa_[i] = q0_[i], va_[i] = v0_[i], aa_[i] = a0_[i];
           q0_[i] = q1_[i], v0_[i] = v1_[i], a0_[i] = a1_[i];
         }
-        for (int i = 0; i < S * N_; ++i) Aprev_[i] = b_[i];
+        Aprev_.swap(b_);  // the next solve overwrites all of b_
         have_prev_ = true;
         dyn_.residual(q0_.data(), v0_.data(), r0_.data());  // F0 of the next step (last assembly: t_)
         // A step cut short by the segment end may shrink the proposal, not grow it.
@@ -197,7 +194,6 @@ class RadauIIA final : public Integrator {
       for (int i = 0; i < N; ++i) tmp_[i] = q0_[i] + tb_.c[s] * h * v0_[i];
       dyn_.residual(tmp_.data(), v0_.data(), rhs_.data() + s * N);  // f - D v0 - K (q0 + c h v0)
     }
-    has_D_ = dyn_.system().has_D;
     // The blocks on the step-end matrices; E_ (the real one) also serves the error estimate.
     const System& sys = dyn_.system();
     constexpr int p = BandMatrix::p;
@@ -207,7 +203,7 @@ class RadauIIA final : public Integrator {
     E_.reset(N);
     for (int i = 0; i < N; ++i)
       for (int j = std::max(0, i - p); j <= std::min(N - 1, i + p); ++j) {
-        const double Mij = sys.M(i, j), Kij = sys.K(i, j), Dij = has_D_ ? sys.D(i, j) : 0.0;
+        const double Mij = sys.M(i, j), Kij = sys.K(i, j), Dij = sys.has_D ? sys.D(i, j) : 0.0;
         E_(i, j) = mu0 * mu0 * Mij + mu0 * Dij + Kij;
         for (int k = 1; k < K; ++k) C_[k](i, j) = mu[k] * mu[k] * Mij + mu[k] * Dij + Kij;
       }
@@ -238,6 +234,7 @@ class RadauIIA final : public Integrator {
     constexpr double uround = 1e-16;
     constexpr int nit = 7;
     const double fnewt = std::max(10.0 * uround / sv.rtol, std::min(0.03, std::sqrt(sv.rtol)));
+    const bool has_D = dyn_.system().has_D;  // the same at every stage time of a segment
     initial_guess(h);
     faccon_ = std::pow(std::max(faccon_, uround), 0.8);
     double dynold = 0.0, theta = 0.0;
@@ -261,7 +258,7 @@ class RadauIIA final : public Integrator {
         Ms_[s].multiply(R, tmp_.data());
         Ks_[s].multiply(&qc_[s * N], tmp2_.data());
         for (int i = 0; i < N; ++i) R[i] = rhs_[s * N + i] - tmp_[i] - tmp2_[i];
-        if (has_D_) {
+        if (has_D) {
           Ds_[s].multiply(&vc_[s * N], tmp_.data());
           for (int i = 0; i < N; ++i) R[i] -= tmp_[i];
         }
@@ -342,12 +339,13 @@ class RadauIIA final : public Integrator {
   bool solve_direct(double h) {
     const int N = N_;
     constexpr int p = BandMatrix::p;
+    const bool has_D = dyn_.system().has_D;
     S_.reset(S * N);
     for (int s = 0; s < S; ++s) {
       for (int i = 0; i < N; ++i) b_[S * i + s] = rhs_[s * N + i];
       for (int i = 0; i < N; ++i)
         for (int k = std::max(0, i - p); k <= std::min(N - 1, i + p); ++k) {
-          const double Mik = Ms_[s](i, k), Kik = Ks_[s](i, k), Dik = has_D_ ? Ds_[s](i, k) : 0.0;
+          const double Mik = Ms_[s](i, k), Kik = Ks_[s](i, k), Dik = has_D ? Ds_[s](i, k) : 0.0;
           for (int j = 0; j < S; ++j)
             S_(S * i + s, S * k + j) = (s == j ? Mik : 0.0) + h * tb_.a[s][j] * Dik + h * h * tb_.a2[s][j] * Kik;
         }
@@ -457,7 +455,7 @@ class RadauIIA final : public Integrator {
   Eigen::VectorXd tmp_, tmp2_;    // N scratch
   int N_ = 0;
   long naccpt_ = 0;
-  bool first_ = true, rejected_last_ = false, have_prev_ = false, has_D_ = false, e_factored_ = false;
+  bool first_ = true, rejected_last_ = false, have_prev_ = false, e_factored_ = false;
   double dense_[nd][nd];  // dense-output basis: coefficient of theta^k in the basis function of datum r
   double faccon_ = 1.0;  // Newton: theta / (1 - theta) of the last sweep
   double t_ = 0, t_end_ = 0, t0_ = 0, h_ = 0, h_last_ = 0;

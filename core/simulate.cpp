@@ -128,14 +128,9 @@ RunResult simulate(const Model& m, double interval, const Observer& observe, Int
   res.t_end = s.t;
   res.buckling_ratio = buckling.ratio;
   res.buckling_t = buckling.t;
-  const RunStats& st = integ.stats();
-  res.stats.steps = st.steps;
-  res.stats.rejected = st.rejected;
-  res.stats.rhs_evals = st.rhs_evals;
-  res.stats.newton_iters = st.newton_iters;
-  res.stats.direct_solves = st.direct_solves;
-  res.stats.h_min = st.h_min;
-  res.stats.h_max = st.h_max;
+  const int segments = res.stats.segments;  // counted here, not by the integrator
+  res.stats = integ.stats();
+  res.stats.segments = segments;
   return res;
 }
 
