@@ -71,8 +71,9 @@ int info(const std::string& path, const std::vector<std::string>& sets) {
   Model m;
   int code = ok;
   if (!load("slidelink info", path, sets, m, code)) return code;
-  const double L0 = evaluate(m.slide, 0.0).q;
-  const MeshStatus s = mesh_status(m, L0);
+  const JointValue slide0 = evaluate(m.slide, 0.0);
+  const double L0 = slide0.q;
+  const MeshStatus s = mesh_status(m, L0, slide0.qd);
   std::printf("case         %s\n", m.name.c_str());
   if (!m.description.empty()) std::printf("description  %s\n", m.description.c_str());
   std::printf("formulation  %s\nsolver       %s (dt %g s, rtol %g, atol %g, rho_inf %g)\n",
@@ -82,8 +83,8 @@ int info(const std::string& path, const std::vector<std::string>& sets) {
               m.beam.mass_per_length, m.beam.EI, m.beam.end_mass);
   std::printf("mesh         %d elements of %g m, %d nodes, %d DOFs; release length %g m\n",
               m.beam.elements, m.element_length, m.nodes, m.dofs, m.release_length);
-  std::printf("transition   %s element; quasi-static below %g m of free length\n",
-              to_string(m.beam.transition), m.quasi_static_length);
+  std::printf("transition   %s element; quasi-static below %g m of free length (%g m while deploying)\n",
+              to_string(m.beam.transition), m.quasi_static_length, m.quasi_static_deploy_length);
   std::printf("hub          L_h %g m; shoulder %g m\n", m.hub.length, m.arm.shoulder_length);
   std::printf("t = 0        free length %g m, %d active DOFs\n", L0, s.active_dofs);
   std::printf("node status at t = 0 (x1 - L_h per node):\n");

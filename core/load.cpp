@@ -289,7 +289,7 @@ Model model_from_json(const json& j, const std::string& default_name) {
   }
   {
     Reader s = top.object("solver", false);
-    s.allow({"method", "dt", "rtol", "atol", "rho_inf", "release_length", "quasi_static_length", "stage_solve", "h_min",
+    s.allow({"method", "dt", "rtol", "atol", "rho_inf", "release_length", "quasi_static_length", "quasi_static_deploy_length", "stage_solve", "h_min",
              "max_steps"});
     SolverDef& sv = m.solver;
     sv.method = s.choice<Method>("method",
@@ -310,6 +310,7 @@ Model model_from_json(const json& j, const std::string& default_name) {
       throw LoadError(s.path("rho_inf"), "must be in [0, 1], got " + Reader::fmt(sv.rho_inf));
     sv.release_length = s.nonnegative("release_length", sv.release_length);
     sv.quasi_static_length = s.number("quasi_static_length", sv.quasi_static_length);
+    sv.quasi_static_deploy_length = s.number("quasi_static_deploy_length", sv.quasi_static_deploy_length);
     sv.stage_solve = s.choice<StageSolve>(
         "stage_solve", {{"transformed", StageSolve::transformed}, {"coupled", StageSolve::coupled}}, sv.stage_solve);
     sv.h_min = s.positive("h_min", sv.h_min);

@@ -7,7 +7,7 @@
 
 namespace slidelink {
 
-MeshStatus mesh_status(const Model& m, double L) {
+MeshStatus mesh_status(const Model& m, double L, double L_dot) {
   MeshStatus s;
   const int n = m.beam.elements;
   // Nodes are ordered tail to tip, so the free ones are a suffix.
@@ -22,7 +22,7 @@ MeshStatus mesh_status(const Model& m, double L) {
   if (j >= 1 && j <= n) {
     s.transition = j - 1;
     s.transition_free = node_past_exit(m, j, L);
-    s.quasi_static = s.transition_free < m.quasi_static_length;
+    s.quasi_static = s.transition_free < (L_dot > 0.0 ? m.quasi_static_deploy_length : m.quasi_static_length);
   }
   return s;
 }
@@ -32,27 +32,33 @@ std::vector<double> mesh_event_times(const Model& m) {
   std::vector<double> events;
   const double T = m.duration;
   const int samples = 2048;
-  std::vector<double> levels = {m.release_length};
-  if (m.quasi_static_length > m.release_length) levels.push_back(m.quasi_static_length);
-  for (double lev : levels)
-  for (int j = 0; j <= m.beam.elements; ++j) {
-    auto level = [&](int jj, double t) { return node_past_exit(m, jj, evaluate(m.slide, t).q) - lev; };
-    double t0 = 0.0, f0 = level(j, t0);
-    for (int k = 1; k <= samples; ++k) {
-      const double t1 = T * k / samples, f1 = level(j, t1);
-      if ((f0 <= 0.0) != (f1 <= 0.0)) {
-        double a = t0, b = t1, fa = f0;
-        for (int it = 0; it < 200 && b - a > 0.0; ++it) {
-          const double c = 0.5 * (a + b);
-          if (c <= a || c >= b) break;
-          const double fc = level(j, c);
-          if ((fc <= 0.0) == (fa <= 0.0)) a = c, fa = fc; else b = c;
+  // Level 0: release; 1: quasi-static, counted inward only; 2: quasi-static
+  // while deploying, counted outward only (a level matters in its own direction).
+  const double levels[3] = {m.release_length, m.quasi_static_length, m.quasi_static_deploy_length};
+  for (int li = 0; li < 3; ++li) {
+    const double lev = levels[li];
+    if (li > 0 && !(lev > m.release_length)) continue;
+    for (int j = 0; j <= m.beam.elements; ++j) {
+      auto level = [&](double t) { return node_past_exit(m, j, evaluate(m.slide, t).q) - lev; };
+      double t0 = 0.0, f0 = level(t0);
+      for (int k = 1; k <= samples; ++k) {
+        const double t1 = T * k / samples, f1 = level(t1);
+        if ((f0 <= 0.0) != (f1 <= 0.0)) {
+          double a = t0, b = t1, fa = f0;
+          for (int it = 0; it < 200 && b - a > 0.0; ++it) {
+            const double c = 0.5 * (a + b);
+            if (c <= a || c >= b) break;
+            const double fc = level(c);
+            if ((fc <= 0.0) == (fa <= 0.0)) a = c, fa = fc; else b = c;
+          }
+          const double te = 0.5 * (a + b);
+          const bool outward = evaluate(m.slide, te).qd > 0.0;
+          const bool counts = li == 0 || (li == 1 ? !outward : outward);
+          if (counts && te > 1e-12 * T && te < T * (1.0 - 1e-12)) events.push_back(te);
         }
-        const double te = 0.5 * (a + b);
-        if (te > 1e-12 * T && te < T * (1.0 - 1e-12)) events.push_back(te);
+        t0 = t1;
+        f0 = f1;
       }
-      t0 = t1;
-      f0 = f1;
     }
   }
   std::sort(events.begin(), events.end());

@@ -14,11 +14,12 @@ struct MeshStatus {
   double transition_free = 0.0;   // its free length eps = S_{i+1} - L_h [m]
   int active_dofs = 0;            // 2 (n + 1 - first_active)
   int dof_offset = 0;             // 2 first_active: global index of active DOF 0
-  bool quasi_static = false;      // transition node condensed (eps < quasi_static_length)
+  bool quasi_static = false;      // transition node condensed (eps < quasi_static_length, or _deploy_length while L grows)
 };
 
-// Status for free length L. Node j is free when node_past_exit > release_length.
-MeshStatus mesh_status(const Model& m, double L);
+// Status for free length L, changing at rate L_dot (its sign picks the
+// quasi-static length). Node j is free when node_past_exit > release_length.
+MeshStatus mesh_status(const Model& m, double L, double L_dot = 0.0);
 
 // Within a segment the node sets are fixed but the transition element's free
 // length moves with the beam: refresh it for free length L.
@@ -27,8 +28,8 @@ inline void update_free_length(const Model& m, MeshStatus& s, double L) {
 }
 
 // Times in (0, T) at which some node crosses x1 = L_h + release_length or
-// x1 = L_h + quasi_static_length, sorted, from the slide profile (bisection
-// to round-off).
+// x1 = L_h + quasi_static_length (inward) or L_h + quasi_static_deploy_length
+// (outward), sorted, from the slide profile (bisection to round-off).
 std::vector<double> mesh_event_times(const Model& m);
 
 }  // namespace slidelink

@@ -31,6 +31,8 @@ void compile(Model& m) {
       m.solver.release_length > 0.0 ? m.solver.release_length : 1e-3 * m.element_length;
   m.quasi_static_length = m.solver.quasi_static_length >= 0.0 ? m.solver.quasi_static_length
                                                                : 0.05 * m.element_length;
+  m.quasi_static_deploy_length = m.solver.quasi_static_deploy_length >= 0.0 ? m.solver.quasi_static_deploy_length
+                                                                             : 0.1 * m.quasi_static_length;
   m.nodes = m.beam.elements + 1;
   m.dofs = 2 * m.nodes;
   m.em = element_matrices(m.beam.mass_per_length, m.beam.EI, m.element_length);

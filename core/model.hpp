@@ -53,7 +53,8 @@ struct ArmDef {
 struct SolverDef {
   // Default chosen by bench/work_precision (README): radau9 reaches every
   // error level of the paper cases from 1e-3 to 1e-9 of peak with at most
-  // 0.27x the CPU of the faster CVODE mode, and below 1e-4 with less than radau5.
+  // 0.38x the CPU of the faster CVODE mode, and below 1e-5 with less than
+  // radau5 (three exceptions, at most 1.15x).
   Method method = Method::radau9;
   double dt = 1e-3;        // generalized-alpha step; initial step hint of the adaptive methods [s]
   double rtol = 1e-6;      // relative tolerance of the adaptive methods
@@ -65,7 +66,14 @@ struct SolverDef {
   // Below this free length the transition element's outer node is handled
   // quasi-statically (massless, statically condensed): its stiffness
   // EI/eps^3 would otherwise carry a spurious stiff mode. 0 = off. [m]
-  double quasi_static_length = -1.0;  // < 0 = default
+  double quasi_static_length = -1.0;  // < 0 = default (0.05 l); applies while L does not grow
+  // The same while the free length grows (a node just released). Shorter by
+  // default, 0.1 quasi_static_length (0.005 l), chosen by bench/work_precision
+  // on fig04 (ms to 1e-6 of peak, radau9): 0.05 l 11, 0.01 l 10, 0.005 l 6.6,
+  // off 7.5, but off leaves a floor at 3e-9 of peak (the release mode, damped)
+  // where 0.005 l reaches 1e-10; dopri5 and CVODE need 2x more CPU with it off.
+  // Retracting, 0.05 l stays: without it radau9 needs 12x more. [m]
+  double quasi_static_deploy_length = -1.0;  // < 0 = default
   StageSolve stage_solve = StageSolve::transformed;  // radau5 / radau9
   double h_min = 1e-12;         // dopri5 step-size collapse threshold [s]
   long max_steps = 20'000'000;  // either method, whole run
@@ -89,6 +97,7 @@ struct Model {
   double element_length = 0.0;   // l = L_t / n [m]
   double release_length = 0.0;   // resolved solver.release_length [m]
   double quasi_static_length = 0.0;  // resolved solver.quasi_static_length [m]
+  double quasi_static_deploy_length = 0.0;  // resolved solver.quasi_static_deploy_length [m]
   int nodes = 0;                 // n + 1
   int dofs = 0;                  // 2 (n + 1)
   ElementMatrices em;            // one set: all elements are equal

@@ -5,7 +5,7 @@
 // order is what wins at tight tolerances, where the step is bounded by
 // accuracy on the mesh's top modes (work_precision, paper cases: radau9
 // takes 1.6-13x fewer steps than radau5 for the same error from 1e-6 to
-// 1e-9 of peak, at 1.2-2.3x the cost per step).
+// 1e-9 of peak, at 1.3-3.2x the cost per step).
 //
 // Unknowns: the stage accelerations A_s (s = 1..S) of the active DOFs. With
 // y = (q, v) and the Radau matrix a,

@@ -12,7 +12,8 @@ namespace slidelink {
 State initial_state(const Model& m) {
   State s;
   s.t = 0.0;
-  s.mesh = mesh_status(m, evaluate(m.slide, 0.0).q);
+  const JointValue L0 = evaluate(m.slide, 0.0);
+  s.mesh = mesh_status(m, L0.q, L0.qd);
   s.qd = Eigen::VectorXd::Zero(m.dofs);
   s.q = Eigen::VectorXd::Zero(m.dofs);
   if (m.initial_tip_deflection != 0.0 && s.mesh.active_dofs > 0) {
@@ -27,7 +28,8 @@ namespace {
 // Status of the segment [a, b], from its midpoint so that round-off at the
 // event instants cannot pick the wrong side.
 MeshStatus segment_status(const Model& m, double a, double b) {
-  return mesh_status(m, evaluate(m.slide, 0.5 * (a + b)).q);
+  const JointValue L = evaluate(m.slide, 0.5 * (a + b));
+  return mesh_status(m, L.q, L.qd);
 }
 
 // A node that entered the hub is held straight: zero its DOFs and rates.

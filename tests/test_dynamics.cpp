@@ -41,9 +41,10 @@ TEST_CASE("deploying and rotating beam: n = 4, 8, 16, 32 approach n = 64 monoton
 
 TEST_CASE("generalized-alpha and dopri5 agree on every paper case") {
   // Tolerance on max |tip difference| / peak, measured with the default
-  // quasi-static transition rule (eps < 0.05 l): 2.5e-3 (the generalized-alpha
-  // time error at dt = 1e-4 right after a release), 7e-3 for constant-speed
-  // retraction (a node enters the hub at full speed; 2% without the rule).
+  // quasi-static transition rule (eps < 0.05 l, 0.005 l while deploying):
+  // 2.5e-3 (measured up to 3.6e-4: the generalized-alpha time error at
+  // dt = 1e-4 right after a release), 7e-3 for constant-speed retraction
+  // (measured 5.9e-3; a node enters the hub at full speed; 2% without the rule).
   namespace fs = std::filesystem;
   int cases = 0;
   for (const auto& e : fs::directory_iterator(test::repo_path("cases"))) {

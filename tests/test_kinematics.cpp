@@ -46,20 +46,45 @@ TEST_CASE("arm kinematics: hub-frame origin rates match finite differences (tol 
   }
 }
 
-TEST_CASE("mesh events: crossing times of a constant-rate slide are exact (tol 1e-12 s)") {
-  const Model m = test::model_of(test::paper_case());
+TEST_CASE("mesh events: crossing times of a constant-rate slide are exact (tol 1e-12 s), each quasi-static level in its own direction") {
   // Node j (0-based) is released when L - L_t + j l = release: t = (L_t - j l + r - L0) / V,
-  // and leaves the quasi-static range at the same formula with quasi_static_length.
-  std::vector<double> expect;
-  for (double level : {m.release_length, m.quasi_static_length})
-    for (int j = 0; j <= m.beam.elements; ++j) {
-      const double t = (m.beam.length - j * m.element_length + level - 1.8) / 0.3;
-      if (t > 0 && t < m.duration) expect.push_back(t);
+  // and passes a quasi-static level at the same formula with that level:
+  // quasi_static_length when retracting, quasi_static_deploy_length when deploying.
+  for (const std::string deploy : {"-1", "0", "0.02"})
+    for (double V : {0.3, -0.3}) {
+      nlohmann::json j = test::paper_case();
+      j["joints"]["slide"]["rate"] = V;
+      j["solver"]["quasi_static_deploy_length"] = std::stod(deploy);
+      const Model m = test::model_of(j);
+      REQUIRE(m.quasi_static_length > m.release_length);
+      CHECK(m.quasi_static_deploy_length == doctest::Approx(deploy == "-1" ? 0.1 * m.quasi_static_length : std::stod(deploy)));
+      std::vector<double> levels = {m.release_length};
+      const double qs = V < 0 ? m.quasi_static_length : m.quasi_static_deploy_length;
+      if (qs > m.release_length) levels.push_back(qs);
+      std::vector<double> expect;
+      for (double level : levels)
+        for (int k = 0; k <= m.beam.elements; ++k) {
+          const double t = (m.beam.length - k * m.element_length + level - 1.8) / V;
+          if (t > 0 && t < m.duration) expect.push_back(t);
+        }
+      std::sort(expect.begin(), expect.end());
+      INFO("deploy length " << deploy << ", V = " << V);
+      REQUIRE(m.mesh_events.size() == expect.size());
+      for (size_t i = 0; i < expect.size(); ++i) CHECK(std::abs(m.mesh_events[i] - expect[i]) < 1e-12);
     }
-  REQUIRE(m.quasi_static_length > m.release_length);
-  std::sort(expect.begin(), expect.end());
-  REQUIRE(m.mesh_events.size() == expect.size());
-  for (size_t i = 0; i < expect.size(); ++i) CHECK(std::abs(m.mesh_events[i] - expect[i]) < 1e-12);
+}
+
+TEST_CASE("mesh status: the quasi-static length is quasi_static_length unless the free length grows, then quasi_static_deploy_length (default 0.1 of it)") {
+  const Model m = test::model_of(test::paper_case());
+  REQUIRE(m.quasi_static_deploy_length == doctest::Approx(0.1 * m.quasi_static_length));
+  for (double f : {0.05, 0.5})  // node 2 below both lengths, then between them
+    for (double rate : {-0.3, 0.0, 0.3}) {
+      const double eps = f * m.quasi_static_length;
+      const MeshStatus s = mesh_status(m, 1.8 + eps, rate);
+      INFO("eps = " << eps << " m, L' = " << rate);
+      REQUIRE(s.transition_free == doctest::Approx(eps));
+      CHECK(s.quasi_static == (eps < (rate > 0 ? m.quasi_static_deploy_length : m.quasi_static_length)));
+    }
 }
 
 TEST_CASE("mesh status: frozen suffix, transition element and its free length") {

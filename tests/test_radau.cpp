@@ -108,7 +108,7 @@ TEST_CASE("radau5 and radau9 against the exact modal solution of a 2 s free vibr
 }
 
 TEST_CASE("radau5 and radau9 at rtol 1e-8 agree with dopri5 at rtol 1e-12 on fig04 (paper) and fig07 (consistent) within 3e-7 of peak") {
-  // Measured: radau5 fig04 1.1e-7, fig07 8.6e-8; radau9 7.8e-9, 2.5e-9.
+  // Measured: radau5 fig04 8.2e-8, fig07 3.2e-8; radau9 6.9e-8, 1.2e-8.
   for (const char* c : {"cases/fig04_deploy.json", "cases/fig07_deploy_rotate.json"}) {
     const std::string form = std::string(c).find("fig07") != std::string::npos ? "consistent" : "paper";
     const Model d = load_case(test::repo_path(c), {"formulation=" + form, "solver.method=dopri5", "solver.rtol=1e-12",
@@ -149,7 +149,7 @@ TEST_CASE("radau stage solves: the transformed simplified Newton agrees with the
                   << st.direct_solves << " direct; coupled " << sc.steps << " steps; difference " << d << " of peak");
       CHECK(sc.direct_solves == sc.steps + sc.rejected);
       CHECK(sc.newton_iters == 0);
-      CHECK(d < 1e-6);  // measured 2e-9 .. 3e-8
+      CHECK(d < 1e-6);  // measured 1.8e-9 .. 1.2e-8
       if (std::string(c).find("fig04") != std::string::npos) CHECK(st.direct_solves > 0);  // measured 4 (radau5), 19 (radau9)
     }
 }

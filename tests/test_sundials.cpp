@@ -25,7 +25,8 @@ TEST_CASE("cvode Newton solve: the banded reduction equals a dense LU of I - gam
   const std::string path = test::repo_path("cases/fig07_deploy_rotate.json");
   int with_D = 0, condensed = 0, checked = 0;
   for (std::string form : {"paper", "consistent"}) {
-    const Model m = load_case(path, {"formulation=" + form, "beam.elements=6", "beam.end_mass=2"});
+    const Model m = load_case(path, {"formulation=" + form, "beam.elements=6", "beam.end_mass=2",
+                                     "solver.quasi_static_deploy_length=0.05"});  // long condensed segments while deploying
     std::vector<double> bounds = {0.0};
     bounds.insert(bounds.end(), m.mesh_events.begin(), m.mesh_events.end());
     bounds.push_back(m.duration);
@@ -33,7 +34,8 @@ TEST_CASE("cvode Newton solve: the banded reduction equals a dense LU of I - gam
     BandNewtonSolver solver(m.dofs);
     for (size_t k = 0; k + 1 < bounds.size(); ++k) {
       const double t = 0.5 * (bounds[k] + bounds[k + 1]);  // inside segment k
-      REQUIRE(dyn.begin_segment(mesh_status(m, arm_kinematics(m, t).L.q)));
+      const Kinematics kin = arm_kinematics(m, t);
+      REQUIRE(dyn.begin_segment(mesh_status(m, kin.L.q, kin.L.qd)));
       dyn.assemble_at(t);
       const System& sys = dyn.system();
       const int N = dyn.size();
