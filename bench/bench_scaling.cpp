@@ -19,6 +19,11 @@
 #include "core/simulate.hpp"
 
 namespace {
+double median(std::vector<double> t) {
+  std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
+  return t[t.size() / 2];
+}
+
 // Median CPU ms of `repeat` runs.
 double time_run(const slidelink::Model& m, int repeat, long* steps) {
   std::vector<double> t;
@@ -28,8 +33,7 @@ double time_run(const slidelink::Model& m, int repeat, long* steps) {
     t.push_back(slidelink::cpu_ms() - t0);
     *steps = r.stats.steps;
   }
-  std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
-  return t[t.size() / 2];
+  return median(t);
 }
 
 // The equal-error form (see the top): one table row per n, one column per method.
@@ -66,8 +70,7 @@ int equal_error(const std::string& path, std::vector<std::string> methods, doubl
           tr = tip_trace(m, m.output_interval);
           t.push_back(tr.cpu_ms);
         }
-        std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
-        const double c = t[t.size() / 2], e = error_metrics(tr.tip, ref.tip).max_abs / peak;
+        const double c = median(t), e = error_metrics(tr.tip, ref.tip).max_abs / peak;
         if (!tr.result.ok) break;
         if (e <= target) {
           if (e_prev > target) {  // log-log between the two rtols that bracket the target
