@@ -147,7 +147,12 @@ int main(int argc, char** argv) {
               slidelink::fitted_order({4, 8, 16, 32}, n4),
               slidelink::fitted_order({32, 64, 128, 256}, {costs[3], costs[4], costs[5], costs[6]}));
 
-  // Against duration: a held beam spinning steadily, 1 to 16 s.
+  // Against duration: the case's beam held at its start length, spinning as the case says, 1 to 16 s.
+  // Only for a case whose slide is a constant rate (the other profiles have their own timing).
+  if (slidelink::load_case(path, how).slide.kind != slidelink::ProfileKind::constant_rate) {
+    std::printf("\n(no duration sweep: the slide of %s is not a constant rate)\n", path.c_str());
+    return 0;
+  }
   std::printf("\n%8s %10s %10s\n", "T_s", "steps", "cpu_ms");
   std::vector<double> Ts, ts;
   for (double T : {1.0, 2.0, 4.0, 8.0, 16.0}) {

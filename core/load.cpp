@@ -312,7 +312,9 @@ Model model_from_json(const json& j, const std::string& default_name) {
     sv.quasi_static_length = s.number("quasi_static_length", sv.quasi_static_length);
     sv.quasi_static_deploy_length = s.number("quasi_static_deploy_length", sv.quasi_static_deploy_length);
     sv.stage_solve = s.choice<StageSolve>(
-        "stage_solve", {{"transformed", StageSolve::transformed}, {"coupled", StageSolve::coupled}}, sv.stage_solve);
+        "stage_solve",
+        {{"transformed", StageSolve::transformed}, {"uncorrected", StageSolve::uncorrected}, {"coupled", StageSolve::coupled}},
+        sv.stage_solve);
     sv.h_min = s.positive("h_min", sv.h_min);
     sv.max_steps = s.integer("max_steps", sv.max_steps);
     if (sv.max_steps < 1) throw LoadError(s.path("max_steps"), "must be >= 1");

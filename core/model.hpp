@@ -20,9 +20,11 @@ enum class TransitionElement { full_length, free_segment };
 // cvode_* are provided by the optional sundials/ library (registered at start-up).
 enum class Method { generalized_alpha, dopri5, cvode_bdf, cvode_adams, radau5, radau9 };
 // How the Radau methods solve their stage equations: simplified Newton on the
-// eigen-transformed blocks (falling back to the coupled system when it
-// converges too slowly), or always the coupled system, directly (reference).
-enum class StageSolve { transformed, coupled };
+// eigen-transformed blocks with the first node's change over the step taken
+// in exactly (core/radau.cpp), falling back to the coupled system when it
+// converges too slowly; the same without that correction (RADAU5's scheme
+// as is, for measuring it); or always the coupled system, directly (reference).
+enum class StageSolve { transformed, uncorrected, coupled };
 
 const char* to_string(Formulation f);
 const char* to_string(Method m);

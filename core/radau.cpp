@@ -19,11 +19,12 @@
 // one real band system mu^2 M + mu D + K (mu = 1 / (h lambda)) and one
 // complex one per conjugate pair, all of half-bandwidth 3. The equations are
 // linear, so a time-invariant segment converges in one sweep; the sweeps
-// that follow only correct for M, D, K, f changing over the step. A sweep
-// that contracts too slowly falls back to the coupled system solved
-// directly (interleaved (DOF i, stage s) -> S i + s, half-width
-// S (3 + 1) - 1, pivoted band LU): exact, and per step 1.3-1.7x the cost
-// for radau5, 2.1-2.5x for radau9 (bench_cases fig07).
+// that follow only correct for M, D, K, f changing over the step. The
+// first node's change, by far the largest, is taken in exactly instead
+// (setup_correction). A sweep that still contracts too slowly falls back
+// to the coupled system solved directly (interleaved (DOF i, stage s) ->
+// S i + s, half-width S (3 + 1) - 1, pivoted band LU): exact, and per
+// step 1.3-1.7x the cost for radau5, 2.1-2.5x for radau9 (bench_cases fig07).
 //
 // Step size: RADAU5's embedded estimate of order S (with the
 // refinement for stiff components after a rejection), measured on the
@@ -56,6 +57,13 @@ class RadauIIA final : public Integrator {
         qa_(q0_), va_(q0_), aa_(q0_), eq_(q0_), ev_(q0_), zq_(q0_), mzv_(q0_), tmp_(q0_), tmp2_(q0_) {
     for (int s = 0; s < S; ++s) Ms_[s].reserve(m.dofs), Ds_[s].reserve(m.dofs), Ks_[s].reserve(m.dofs);
     for (int k = 1; k < K; ++k) C_[k].reserve(m.dofs), wc_[k] = Eigen::VectorXcd::Zero(m.dofs);
+    for (int k = 0; k < K; ++k)
+      for (int s = 0; s < S; ++s)
+        for (int j = 0; j < S; ++j) VVi_[k][s][j] = tb_.V[s][k] * tb_.Vi[k][j];
+    for (int be = 0; be < 2; ++be) {
+      ur_[be] = Eigen::VectorXd::Zero(m.dofs);
+      for (int k = 1; k < K; ++k) uc_[k][be] = Eigen::VectorXcd::Zero(m.dofs);
+    }
     // Dense-output basis: row r of B is the condition r on the monomials theta^k.
     Eigen::Matrix<double, nd, nd> B = Eigen::Matrix<double, nd, nd>::Zero();
     for (int k = 0; k < nd; ++k) {
@@ -208,9 +216,18 @@ class RadauIIA final : public Integrator {
         for (int k = 1; k < K; ++k) C_[k](i, j) = mu[k] * mu[k] * Mij + mu[k] * Dij + Kij;
       }
     e_factored_ = E_.factor();
-    bool ok = e_factored_ && m_.solver.stage_solve == StageSolve::transformed;
+    bool ok = e_factored_ && m_.solver.stage_solve != StageSolve::coupled;
     for (int k = 1; k < K && ok; ++k) ok = C_[k].factor();
-    if (!(ok && newton(h))) {
+    const bool correct = ok && N >= 2 && m_.solver.stage_solve == StageSolve::transformed;
+    // Below a 1% change the sweeps converge in about two without it (measured:
+    // 2.0-2.1 on fig04 n = 4, fig07 n = 64, fig13 n = 16 and 256, rare
+    // failures from 1e-3 on, which retry with it) and its cost (six unit
+    // block solves, a 2S x 2S LU) would not pay: applied from 1e-6 up it
+    // made fig04 at n = 4 1.35x slower; from 1e-2 up, neutral there.
+    corr_ = correct && setup_correction(h, 1e-2);
+    bool solved = ok && newton(h);
+    if (!solved && correct && !corr_) solved = (corr_ = setup_correction(h, 0.0)) && newton(h);  // before going direct
+    if (!solved) {
       ++stats_.direct_solves;
       if (!solve_direct(h)) return false;
     }
@@ -236,6 +253,9 @@ class RadauIIA final : public Integrator {
     const double fnewt = std::max(10.0 * uround / sv.rtol, std::min(0.03, std::sqrt(sv.rtol)));
     const bool has_D = dyn_.system().has_D;  // the same at every stage time of a segment
     initial_guess(h);
+    // The last step's contraction predicts this one's only under the same
+    // solve: with the correction switched on or off, start afresh.
+    if (corr_ != corr_last_) faccon_ = 1.0, corr_last_ = corr_;
     faccon_ = std::pow(std::max(faccon_, uround), 0.8);
     double dynold = 0.0, theta = 0.0;
     const double mu0 = tb_.u1 / h;
@@ -276,6 +296,7 @@ class RadauIIA final : public Integrator {
       }
       E_.solve(wr_.data());
       for (int k = 1; k < K; ++k) C_[k].solve(wc_[k].data());
+      if (corr_) correct(h);
       double dyno = 0.0;
       for (int i = 0; i < N; ++i) {
         const double sq = sv.atol + sv.rtol * std::abs(q0_[i]);
@@ -302,6 +323,98 @@ class RadauIIA final : public Integrator {
       if (faccon_ * dyno <= fnewt) return true;
     }
     return false;
+  }
+
+  // The first node's correction. Over a step the stage matrices differ from
+  // the step-end ones that the transformed blocks are built on, by far the
+  // most in the first integrated node: the transition element's stiffness
+  // goes as 1/eps^3 and its free length eps moves with the beam (n = 256,
+  // fig13: +26% over a step at eps = 0.9 l, x60 right after a release).
+  // Left to the Newton sweeps that variation stalls them (581 of 823 steps
+  // fell back to the direct solve), so it is taken into the solve exactly:
+  // with U the 2S unknowns (stage s, DOF 0 or 1) and C the change of the
+  // stage operator on them, (P + U C U^T) x = R is solved by Woodbury,
+  //   x = P^-1 (R - U y),  (I + C W) y = C U^T P^-1 R,  W = U^T P^-1 U,
+  // and P^-1 U needs only two unit solves per block. The rest of the
+  // variation (axial force, spin) is smooth and left to the sweeps.
+  // Returns false when that change is below `threshold` of the frozen operator there.
+  bool setup_correction(double h, double threshold) {
+    const System& sys = dyn_.system();
+    const bool has_D = sys.has_D;
+    double frozen = 0.0, change = 0.0;
+    for (int s = 0; s < S; ++s) {
+      double sa = 0.0, sa2 = 0.0;
+      for (int j = 0; j < S; ++j) sa += std::abs(tb_.a[s][j]), sa2 += std::abs(tb_.a2[s][j]);
+      for (int al = 0; al < 2; ++al)
+        for (int be = 0; be < 2; ++be) {
+          const double dM = Ms_[s](al, be) - sys.M(al, be), dK = Ks_[s](al, be) - sys.K(al, be);
+          const double dD = has_D ? Ds_[s](al, be) - sys.D(al, be) : 0.0;
+          frozen = std::max(frozen, std::abs(sys.M(al, be)) + h * sa * (has_D ? std::abs(sys.D(al, be)) : 0.0) +
+                                        h * h * sa2 * std::abs(sys.K(al, be)));
+          change = std::max(change, std::abs(dM) + h * sa * std::abs(dD) + h * h * sa2 * std::abs(dK));
+          for (int j = 0; j < S; ++j)
+            Cw_(2 * s + al, 2 * j + be) = (s == j ? dM : 0.0) + h * tb_.a[s][j] * dD + h * h * tb_.a2[s][j] * dK;
+        }
+    }
+    if (!(change > threshold * frozen)) return false;
+    const int N = N_;
+    for (int be = 0; be < 2; ++be) {
+      ur_[be].head(N).setZero();
+      ur_[be][be] = 1.0;
+      E_.solve(ur_[be].data());
+      for (int k = 1; k < K; ++k) {
+        uc_[k][be].head(N).setZero();
+        uc_[k][be][be] = 1.0;
+        C_[k].solve(uc_[k][be].data());
+      }
+    }
+    // W: the unit solution for (j, be), back-transformed, at (s, al).
+    const double mu0 = tb_.u1 / h;
+    double xr[2][2];
+    cplx xc[K][2][2];  // the blocks' (al, be) entries of their inverses, scaled back to accelerations
+    for (int al = 0; al < 2; ++al)
+      for (int be = 0; be < 2; ++be) {
+        xr[al][be] = mu0 * mu0 * ur_[be][al];
+        for (int k = 1; k < K; ++k) xc[k][al][be] = 2.0 * uc_[k][be][al] / (h * h * tb_.lam[k] * tb_.lam[k]);
+      }
+    MatW Wm;
+    for (int s = 0; s < S; ++s)
+      for (int j = 0; j < S; ++j)
+        for (int al = 0; al < 2; ++al)
+          for (int be = 0; be < 2; ++be) {
+            double w = VVi_[0][s][j].real() * xr[al][be];
+            for (int k = 1; k < K; ++k) w += (VVi_[k][s][j] * xc[k][al][be]).real();
+            Wm(2 * s + al, 2 * j + be) = w;
+          }
+    Gw_.compute(MatW::Identity() + Cw_ * Wm);
+    return true;
+  }
+
+  // Woodbury's correction on the block solutions wr_, wc_ (transformed
+  // space): subtract the block solutions of V^-1 U y.
+  void correct(double h) {
+    const double mu0 = tb_.u1 / h;
+    Eigen::Matrix<double, 2 * S, 1> g;  // U^T P^-1 R: the back-transformed solution at (s, DOF 0, 1)
+    for (int s = 0; s < S; ++s)
+      for (int al = 0; al < 2; ++al) {
+        double d = mu0 * mu0 * tb_.V[s][0].real() * wr_[al];
+        for (int k = 1; k < K; ++k) d += 2.0 * (tb_.V[s][k] * wc_[k][al] / (h * h * tb_.lam[k] * tb_.lam[k])).real();
+        g[2 * s + al] = d;
+      }
+    const Eigen::Matrix<double, 2 * S, 1> y = Gw_.solve(Cw_ * g);
+    for (int be = 0; be < 2; ++be) {
+      double yr = 0.0;
+      cplx yc[K];
+      for (int k = 1; k < K; ++k) yc[k] = 0.0;
+      for (int j = 0; j < S; ++j) {
+        yr += tb_.Vi[0][j].real() * y[2 * j + be];
+        for (int k = 1; k < K; ++k) yc[k] += tb_.Vi[k][j] * y[2 * j + be];
+      }
+      const int N = N_;
+      for (int i = 0; i < N; ++i) wr_[i] -= yr * ur_[be][i];
+      for (int k = 1; k < K; ++k)
+        for (int i = 0; i < N; ++i) wc_[k][i] -= yc[k] * uc_[k][be][i];
+    }
   }
 
   // Stage accelerations extrapolated from the last step's collocation
@@ -453,6 +566,14 @@ class RadauIIA final : public Integrator {
   Eigen::VectorXd eq_, ev_;       // N: error estimate, q and v parts [m, m/s ...]
   Eigen::VectorXd zq_, mzv_;      // N: sum_i dd_i Z_i / h, q part and M times the v part
   Eigen::VectorXd tmp_, tmp2_;    // N scratch
+  cplx VVi_[K][S][S];  // V[s][k] Vi[k][j]: block k's part of stage j's unit solution at stage s
+  using MatW = Eigen::Matrix<double, 2 * S, 2 * S>;  // (stage s, first-node DOF al) -> 2 s + al
+  MatW Cw_;                        // the stage operator's change at the first node over the step-end one [kg ...]
+  Eigen::PartialPivLU<MatW> Gw_;   // I + C W, factored
+  Eigen::VectorXd ur_[2];          // N: E_^-1 e_0, E_^-1 e_1 [1 / (N/m) ...]
+  Eigen::VectorXcd uc_[K][2];      // N: C_k^-1 e_0, C_k^-1 e_1 (k >= 1)
+  bool corr_ = false;              // this step's solve carries the first-node correction
+  bool corr_last_ = false;         // the last Newton solve's corr_
   int N_ = 0;
   long naccpt_ = 0;
   bool first_ = true, rejected_last_ = false, have_prev_ = false, e_factored_ = false;

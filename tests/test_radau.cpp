@@ -1,7 +1,8 @@
 // radau5 and radau9 (core/radau.cpp): the banded pivoted solver against
 // dense LU, the tableaus against closed forms, accuracy against the exact
 // modal solution and a tight dopri5 run, the transformed Newton stage solve
-// against the coupled direct one, and L-stability on the stiff exit node.
+// (with and without its first-node correction) against the coupled
+// direct one, and L-stability on the stiff exit node.
 #include <doctest/doctest.h>
 
 #include <Eigen/LU>
@@ -127,31 +128,71 @@ TEST_CASE("radau5 and radau9 at rtol 1e-8 agree with dopri5 at rtol 1e-12 on fig
   }
 }
 
-TEST_CASE("radau stage solves: the transformed simplified Newton agrees with the coupled direct solve, and falls back to it on the stiff exit node") {
+TEST_CASE("radau stage solves: transformed (with the first-node correction), uncorrected and coupled agree, and the uncorrected sweeps fall back on the stiff exit node") {
   // fig07 (consistent, rotating, end mass-free; time-varying M, K) and
-  // fig04 without the quasi-static rule (the stiff exit node: the sweeps
-  // contract too slowly right after a release and the step goes direct).
+  // fig04 without the quasi-static rule (the stiff exit node: without the
+  // correction the sweeps contract too slowly right after a release and the
+  // step goes direct; with it they do not).
   for (const char* method : {"radau5", "radau9"})
     for (const char* c : {"cases/fig07_deploy_rotate.json", "cases/fig04_deploy.json"}) {
+      const bool fig04 = std::string(c).find("fig04") != std::string::npos;
       const std::vector<std::string> base = {std::string("solver.method=") + method, "solver.rtol=1e-6", "solver.atol=1e-9",
-                                             std::string("solver.quasi_static_length=") + (std::string(c).find("fig04") != std::string::npos ? "0" : "-1")};
+                                             std::string("solver.quasi_static_length=") + (fig04 ? "0" : "-1")};
       auto with = [&](const char* how) {
         auto s = base;
         s.push_back(std::string("solver.stage_solve=") + how);
         return tip_trace(load_case(test::repo_path(c), s), 0.005);
       };
-      const TipTrace tr = with("transformed"), co = with("coupled");
+      const TipTrace tr = with("transformed"), un = with("uncorrected"), co = with("coupled");
       REQUIRE(tr.result.ok);
+      REQUIRE(un.result.ok);
       REQUIRE(co.result.ok);
       const double d = error_metrics(tr.tip, co.tip).max_abs / co.peak();
-      const RunStats &st = tr.result.stats, &sc = co.result.stats;
+      const double du = error_metrics(un.tip, co.tip).max_abs / co.peak();
+      const RunStats &st = tr.result.stats, &su = un.result.stats, &sc = co.result.stats;
       INFO(std::string(method) << " " << c << ": transformed " << st.steps << " steps, " << st.newton_iters << " sweeps, "
-                  << st.direct_solves << " direct; coupled " << sc.steps << " steps; difference " << d << " of peak");
+                  << st.direct_solves << " direct; uncorrected " << su.steps << " steps, " << su.newton_iters
+                  << " sweeps, " << su.direct_solves << " direct; coupled " << sc.steps << " steps; difference "
+                  << d << ", uncorrected " << du << " of peak");
       CHECK(sc.direct_solves == sc.steps + sc.rejected);
       CHECK(sc.newton_iters == 0);
-      CHECK(d < 1e-6);  // measured 1.8e-9 .. 1.2e-8
-      if (std::string(c).find("fig04") != std::string::npos) CHECK(st.direct_solves > 0);  // measured 4 (radau5), 19 (radau9)
+      CHECK(d < 1e-6);   // measured 1.5e-12 .. 2.4e-9
+      CHECK(du < 1e-6);  // measured 1.8e-9 .. 1.2e-8
+      if (fig04) {
+        CHECK(su.direct_solves > 0);   // measured 4 (radau5), 19 (radau9)
+        CHECK(st.direct_solves == 0);
+        CHECK(st.newton_iters < su.newton_iters);
+      }
     }
+}
+
+TEST_CASE("radau9's first-node correction keeps a fine deploying mesh off the direct solve (fig13, consistent, n = 64)") {
+  // The transition element's free length moves through a whole element
+  // length every ~0.1 s at n = 64, and its stiffness with it, so the
+  // step-end matrices miss the first node's stage matrices by up to x60
+  // over a step: without the correction 460 of 1661 steps fell back to the
+  // coupled solve (581 of 823 at n = 256, where it made the run 2x slower).
+  auto with = [](const char* how) {
+    return tip_trace(load_case(test::repo_path("cases/fig13_config2_forward.json"),
+                               {"beam.elements=64", "formulation=consistent", "solver.method=radau9",
+                                std::string("solver.stage_solve=") + how}),
+                     0.005);
+  };
+  const TipTrace tr = with("transformed"), un = with("uncorrected"), co = with("coupled");
+  REQUIRE(tr.result.ok);
+  REQUIRE(un.result.ok);
+  REQUIRE(co.result.ok);
+  const RunStats &st = tr.result.stats, &su = un.result.stats;
+  const double d = error_metrics(tr.tip, co.tip).max_abs / co.peak(), du = error_metrics(un.tip, co.tip).max_abs / co.peak();
+  INFO("transformed " << st.steps << " steps, " << st.newton_iters << " sweeps, " << st.direct_solves
+                      << " direct; uncorrected " << su.steps << " steps, " << su.newton_iters << " sweeps, "
+                      << su.direct_solves << " direct; coupled " << co.result.stats.steps << " steps; against it "
+                      << d << ", uncorrected " << du << " of peak");
+  CHECK(su.direct_solves > su.steps / 5);
+  CHECK(st.direct_solves == 0);
+  CHECK(st.newton_iters < su.newton_iters);
+  CHECK(d < 1e-6);
+  CHECK(du < 1e-6);
 }
 
 TEST_CASE("radau5 and radau9 are L-stable: the stiff exit node does not bound their step as it bounds dopri5's") {
