@@ -1,7 +1,7 @@
 // Cost scaling: CPU time per simulated second against the number of elements
 // (4..256) and against the simulated duration, with the fitted exponents.
-// Usage: bench_scaling [CASE] [--method NAME (default: the default solver)] [--repeat N] [--rtol R]
-//        bench_scaling [CASE] --error E [--method NAME]... [--max-n N (default 32)] [--repeat N]
+// Usage: bench_scaling [CASE] [--method NAME (default: the default solver)] [--repeat N] [--rtol R] [--set K=V]...
+//        bench_scaling [CASE] --error E [--method NAME]... [--max-n N (default 32)] [--repeat N] [--set K=V]...
 // The second form compares at equal accuracy instead of equal tolerance: for
 // each n, the CPU time at which a method's time-integration error in the tip
 // deflection (max over the run, against radau9 at a tight rtol at the same n)
@@ -37,7 +37,8 @@ double time_run(const slidelink::Model& m, int repeat, long* steps) {
 }
 
 // The equal-error form (see the top): one table row per n, one column per method.
-int equal_error(const std::string& path, std::vector<std::string> methods, double target, int max_n, int repeat) {
+int equal_error(const std::string& path, std::vector<std::string> methods, double target, int max_n, int repeat,
+                const std::vector<std::string>& extra) {
   using namespace slidelink;
   if (methods.empty()) methods = {"radau9", "radau5"};
   std::printf("# %s, consistent formulation: CPU ms to a time-integration error of %.1e of peak\n", path.c_str(),
@@ -48,7 +49,8 @@ int equal_error(const std::string& path, std::vector<std::string> methods, doubl
   std::vector<double> ns;
   std::vector<std::vector<double>> costs(methods.size());
   for (int n = 4; n <= max_n; n *= 2) {
-    const std::vector<std::string> base = {"beam.elements=" + std::to_string(n), "formulation=consistent"};
+    std::vector<std::string> base = extra;
+    base.insert(base.end(), {"beam.elements=" + std::to_string(n), "formulation=consistent"});
     Model ref_m = load_case(path, base);
     // Five decades below the target: radau9's error is ~0.1-5 rtol here.
     ref_m.solver.method = Method::radau9, ref_m.solver.rtol = std::clamp(1e-5 * target, 1e-12, 1e-8);
@@ -104,6 +106,7 @@ int equal_error(const std::string& path, std::vector<std::string> methods, doubl
 int main(int argc, char** argv) {
   std::string path = "cases/fig07_deploy_rotate.json", method;  // empty: the model's default solver
   std::vector<std::string> methods;  // --method, repeatable in the equal-error form
+  std::vector<std::string> extra;    // --set overrides, before the sweep's own
   int repeat = 5, max_n = 32;
   double error = 0.0, rtol = 0.0;
   for (int i = 1; i < argc; ++i) {
@@ -113,10 +116,12 @@ int main(int argc, char** argv) {
     else if (a == "--error" && i + 1 < argc) error = std::atof(argv[++i]);
     else if (a == "--rtol" && i + 1 < argc) rtol = std::atof(argv[++i]);
     else if (a == "--max-n" && i + 1 < argc) max_n = std::atoi(argv[++i]);
+    else if (a == "--set" && i + 1 < argc) extra.push_back(argv[++i]);
     else path = a;
   }
-  if (error > 0.0) return equal_error(path, methods, error, max_n, repeat);
-  std::vector<std::string> how = method.empty() ? std::vector<std::string>{} : std::vector<std::string>{"solver.method=" + method};
+  if (error > 0.0) return equal_error(path, methods, error, max_n, repeat, extra);
+  std::vector<std::string> how = extra;
+  if (!method.empty()) how.push_back("solver.method=" + method);
   if (rtol > 0.0) {
     char buf[96];
     std::snprintf(buf, sizeof buf, "solver.rtol=%.17g", rtol);

@@ -4,8 +4,8 @@
 // stiff mode (EI/eps^3) no longer bounds the step as it does dopri5's. The
 // order is what wins at tight tolerances, where the step is bounded by
 // accuracy on the mesh's top modes (work_precision, paper cases: radau9
-// takes 1.6-13x fewer steps than radau5 for the same error from 1e-6 to
-// 1e-9 of peak, at 1.3-3.2x the cost per step).
+// takes 1.4-13x fewer steps than radau5 for the same error from 1e-6 to
+// 1e-9 of peak, at 1.4-2.5x the cost per step).
 //
 // Unknowns: the stage accelerations A_s (s = 1..S) of the active DOFs. With
 // y = (q, v) and the Radau matrix a,
@@ -218,15 +218,15 @@ class RadauIIA final : public Integrator {
     e_factored_ = E_.factor();
     bool ok = e_factored_ && m_.solver.stage_solve != StageSolve::coupled;
     for (int k = 1; k < K && ok; ++k) ok = C_[k].factor();
-    const bool correct = ok && N >= 2 && m_.solver.stage_solve == StageSolve::transformed;
+    const bool can_correct = ok && N >= 2 && m_.solver.stage_solve == StageSolve::transformed;
     // Below a 1% change the sweeps converge in about two without it (measured:
     // 2.0-2.1 on fig04 n = 4, fig07 n = 64, fig13 n = 16 and 256, rare
     // failures from 1e-3 on, which retry with it) and its cost (six unit
     // block solves, a 2S x 2S LU) would not pay: applied from 1e-6 up it
     // made fig04 at n = 4 1.35x slower; from 1e-2 up, neutral there.
-    corr_ = correct && setup_correction(h, 1e-2);
+    corr_ = can_correct && setup_correction(h, 1e-2);
     bool solved = ok && newton(h);
-    if (!solved && correct && !corr_) solved = (corr_ = setup_correction(h, 0.0)) && newton(h);  // before going direct
+    if (!solved && can_correct && !corr_) solved = (corr_ = setup_correction(h, 0.0)) && newton(h);  // before going direct
     if (!solved) {
       ++stats_.direct_solves;
       if (!solve_direct(h)) return false;
