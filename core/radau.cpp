@@ -296,7 +296,7 @@ class RadauIIA final : public Integrator {
       }
       E_.solve(wr_.data());
       for (int k = 1; k < K; ++k) C_[k].solve(wc_[k].data());
-      if (corr_) correct(h);
+      if (corr_) correct(mu0, mu2);
       double dyno = 0.0;
       for (int i = 0; i < N; ++i) {
         const double sq = sv.atol + sv.rtol * std::abs(q0_[i]);
@@ -370,12 +370,14 @@ class RadauIIA final : public Integrator {
     }
     // W: the unit solution for (j, be), back-transformed, at (s, al).
     const double mu0 = tb_.u1 / h;
+    cplx mu2[K];
+    for (int k = 1; k < K; ++k) mu2[k] = 1.0 / (h * h * tb_.lam[k] * tb_.lam[k]);
     double xr[2][2];
     cplx xc[K][2][2];  // the blocks' (al, be) entries of their inverses, scaled back to accelerations
     for (int al = 0; al < 2; ++al)
       for (int be = 0; be < 2; ++be) {
         xr[al][be] = mu0 * mu0 * ur_[be][al];
-        for (int k = 1; k < K; ++k) xc[k][al][be] = 2.0 * uc_[k][be][al] / (h * h * tb_.lam[k] * tb_.lam[k]);
+        for (int k = 1; k < K; ++k) xc[k][al][be] = 2.0 * mu2[k] * uc_[k][be][al];
       }
     MatW Wm;
     for (int s = 0; s < S; ++s)
@@ -392,13 +394,13 @@ class RadauIIA final : public Integrator {
 
   // Woodbury's correction on the block solutions wr_, wc_ (transformed
   // space): subtract the block solutions of V^-1 U y.
-  void correct(double h) {
-    const double mu0 = tb_.u1 / h;
+  // mu0 = u1 / h; mu2[k] = 1 / (h lambda_k)^2, as in newton().
+  void correct(double mu0, const cplx* mu2) {
     Eigen::Matrix<double, 2 * S, 1> g;  // U^T P^-1 R: the back-transformed solution at (s, DOF 0, 1)
     for (int s = 0; s < S; ++s)
       for (int al = 0; al < 2; ++al) {
         double d = mu0 * mu0 * tb_.V[s][0].real() * wr_[al];
-        for (int k = 1; k < K; ++k) d += 2.0 * (tb_.V[s][k] * wc_[k][al] / (h * h * tb_.lam[k] * tb_.lam[k])).real();
+        for (int k = 1; k < K; ++k) d += 2.0 * (tb_.V[s][k] * mu2[k] * wc_[k][al]).real();
         g[2 * s + al] = d;
       }
     const Eigen::Matrix<double, 2 * S, 1> y = Gw_.solve(Cw_ * g);

@@ -156,7 +156,7 @@ TEST_CASE("radau stage solves: transformed (with the first-node correction), unc
                   << d << ", uncorrected " << du << " of peak");
       CHECK(sc.direct_solves == sc.steps + sc.rejected);
       CHECK(sc.newton_iters == 0);
-      CHECK(d < 1e-6);   // measured 1.5e-12 .. 2.4e-9
+      CHECK(d < 1e-6);   // measured 9.4e-10 .. 3.4e-9
       CHECK(du < 1e-6);  // measured 1.8e-9 .. 1.2e-8
       if (fig04) {
         CHECK(su.direct_solves > 0);   // measured 4 (radau5), 19 (radau9)
@@ -191,8 +191,8 @@ TEST_CASE("radau9's first-node correction keeps a fine deploying mesh off the di
   CHECK(su.direct_solves > su.steps / 5);
   CHECK(st.direct_solves == 0);
   CHECK(st.newton_iters < su.newton_iters);
-  CHECK(d < 1e-6);
-  CHECK(du < 1e-6);
+  CHECK(d < 1e-6);   // measured 6.4e-7: each run at its own steps, at the rtol 1e-6 level
+  CHECK(du < 1e-6);  // measured 3.4e-7
 }
 
 TEST_CASE("radau5 and radau9 are L-stable: the stiff exit node does not bound their step as it bounds dopri5's") {
