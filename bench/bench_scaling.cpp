@@ -129,8 +129,8 @@ int main(int argc, char** argv) {
     std::snprintf(buf, sizeof buf, "solver.atol=%.17g", 1e-3 * rtol);  // as everywhere: atol = 1e-3 rtol
     how.push_back(buf);
   }
-  std::printf("# %s, %s, consistent formulation\n", path.c_str(),
-              slidelink::to_string(slidelink::load_case(path, how).solver.method));
+  const slidelink::Model as_given = slidelink::load_case(path, how);  // the case with --method, --rtol, --set
+  std::printf("# %s, %s, consistent formulation\n", path.c_str(), slidelink::to_string(as_given.solver.method));
   std::printf("%6s %10s %10s %12s %10s\n", "n", "steps", "cpu_ms", "ms_per_sim_s", "us_per_step");
   std::vector<double> ns, costs, per_step;
   for (int n = 4; n <= 256; n *= 2) {
@@ -154,7 +154,7 @@ int main(int argc, char** argv) {
 
   // Against duration: the case's beam held at its start length, spinning as the case says, 1 to 16 s.
   // Only for a case whose slide is a constant rate (the other profiles have their own timing).
-  if (slidelink::load_case(path, how).slide.kind != slidelink::ProfileKind::constant_rate) {
+  if (as_given.slide.kind != slidelink::ProfileKind::constant_rate) {
     std::printf("\n(no duration sweep: the slide of %s is not a constant rate)\n", path.c_str());
     return 0;
   }
