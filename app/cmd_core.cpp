@@ -103,6 +103,11 @@ int info(const std::string& path, const std::vector<std::string>& sets) {
   std::printf("\nnode crossings (%zu; exit + release length and quasi-static limit):", m.mesh_events.size());
   for (double t : m.mesh_events) std::printf(" %.6g", t);
   std::printf(" s\n");
+  if (!m.profile_breaks.empty()) {
+    std::printf("motion starts/stops (segments end there too):");
+    for (double t : m.profile_breaks) std::printf(" %.6g", t);
+    std::printf(" s\n");
+  }
   return ok;
 }
 

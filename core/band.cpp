@@ -9,6 +9,12 @@ namespace slidelink {
 namespace {
 bool finite(double x) { return std::isfinite(x); }
 bool finite(const std::complex<double>& x) { return std::isfinite(x.real()) && std::isfinite(x.imag()); }
+
+inline double inverse(double a) { return 1.0 / a; }
+inline std::complex<double> inverse(const std::complex<double>& a) {
+  const double d = 1.0 / (a.real() * a.real() + a.imag() * a.imag());
+  return {a.real() * d, -a.imag() * d};
+}
 }  // namespace
 
 template <class T>
@@ -43,7 +49,7 @@ void Band<T>::multiply(const T* x, T* y) const {
   auto edge = [&](int i) {
     const int j0 = std::max(0, i - p), j1 = std::min(n_ - 1, i + p);
     T acc(0);
-    for (int j = j0; j <= j1; ++j) acc += (*this)(i, j) * x[j];
+    for (int j = j0; j <= j1; ++j) acc += band_mul((*this)(i, j), x[j]);
     y[i] = acc;
   };
   const int i0 = std::min(p, n_), i1 = std::max(i0, n_ - p);
@@ -52,7 +58,7 @@ void Band<T>::multiply(const T* x, T* y) const {
     const T* a = &data_[static_cast<size_t>(i) * width];
     const T* xi = x + (i - p);
     T acc(0);
-    for (int k = 0; k < width; ++k) acc += a[k] * xi[k];
+    for (int k = 0; k < width; ++k) acc += band_mul(a[k], xi[k]);
     y[i] = acc;
   }
   for (int i = i1; i < n_; ++i) edge(i);
@@ -61,15 +67,18 @@ void Band<T>::multiply(const T* x, T* y) const {
 template <class T>
 bool Band<T>::factor() {
   for (int k = 0; k < n_; ++k) {
-    const T piv = (*this)(k, k);
+    T* rk = &data_[static_cast<size_t>(k) * width];  // row k: entry (k, j) at rk[j - k + p]
+    const T piv = rk[p];
     if (!finite(piv) || piv == T(0)) return false;
-    const T inv = T(1) / piv;
-    (*this)(k, k) = inv;  // the diagonal keeps 1 / pivot: solve() multiplies
+    const T inv = inverse(piv);
+    if (!finite(inv)) return false;
+    rk[p] = inv;  // the diagonal keeps 1 / pivot: solve() multiplies
     const int i1 = std::min(n_ - 1, k + p);
     for (int i = k + 1; i <= i1; ++i) {
-      const T f = (*this)(i, k) * inv;
-      (*this)(i, k) = f;
-      for (int j = k + 1; j <= i1; ++j) (*this)(i, j) -= f * (*this)(k, j);
+      T* ri = &data_[static_cast<size_t>(i) * width];  // entry (i, j) at ri[j - i + p]
+      const T f = band_mul(ri[k - i + p], inv);
+      ri[k - i + p] = f;
+      for (int j = k + 1; j <= i1; ++j) ri[j - i + p] -= band_mul(f, rk[j - k + p]);
     }
   }
   return true;
@@ -77,15 +86,8 @@ bool Band<T>::factor() {
 
 template <class T>
 void Band<T>::solve(T* x) const {
-  for (int i = 0; i < n_; ++i) {
-    const int j0 = std::max(0, i - p);
-    for (int j = j0; j < i; ++j) x[i] -= (*this)(i, j) * x[j];
-  }
-  for (int i = n_ - 1; i >= 0; --i) {
-    const int j1 = std::min(n_ - 1, i + p);
-    for (int j = i + 1; j <= j1; ++j) x[i] -= (*this)(i, j) * x[j];
-    x[i] *= (*this)(i, i);
-  }
+  for (int i = 0; i < n_; ++i) forward_row(i, x);
+  for (int i = n_ - 1; i >= 0; --i) backward_row(i, x);
 }
 
 template <class T>
@@ -108,6 +110,58 @@ Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic> Band<T>::dense() const {
 
 template class Band<double>;
 template class Band<std::complex<double>>;
+
+void solve_together(const Band<double>& E, double* x, const Band<std::complex<double>>* C,
+                    std::complex<double>* const* y, int nc) {
+  assert(nc >= 0 && nc <= 2);
+  const int n = E.size();
+  if (nc == 2) {
+    for (int i = 0; i < n; ++i) E.forward_row(i, x), C[0].forward_row(i, y[0]), C[1].forward_row(i, y[1]);
+    for (int i = n - 1; i >= 0; --i) E.backward_row(i, x), C[0].backward_row(i, y[0]), C[1].backward_row(i, y[1]);
+  } else if (nc == 1) {
+    for (int i = 0; i < n; ++i) E.forward_row(i, x), C[0].forward_row(i, y[0]);
+    for (int i = n - 1; i >= 0; --i) E.backward_row(i, x), C[0].backward_row(i, y[0]);
+  } else {
+    E.solve(x);
+  }
+}
+
+namespace {
+template <bool with_C>
+void subtract_rows(const Band<double>& A, const double* x, const Band<double>& B, const double* y,
+                   const Band<double>* C, const double* z, const double* f, double* r) {
+  constexpr int p = Band<double>::p, w = Band<double>::width;
+  const int n = A.size();
+  auto edge = [&](int i) {
+    double acc = f[i];
+    for (int j = std::max(0, i - p); j <= std::min(n - 1, i + p); ++j) {
+      acc -= A(i, j) * x[j] + B(i, j) * y[j];
+      if constexpr (with_C) acc -= (*C)(i, j) * z[j];
+    }
+    r[i] = acc;
+  };
+  const int i0 = std::min(p, n), i1 = std::max(i0, n - p);
+  for (int i = 0; i < i0; ++i) edge(i);
+  for (int i = i0; i < i1; ++i) {
+    const double *a = A.row(i), *b = B.row(i), *xi = x + (i - p), *yi = y + (i - p);
+    double acc = 0.0;
+    for (int k = 0; k < w; ++k) acc += a[k] * xi[k] + b[k] * yi[k];
+    if constexpr (with_C) {
+      const double *c = C->row(i), *zi = z + (i - p);
+      for (int k = 0; k < w; ++k) acc += c[k] * zi[k];
+    }
+    r[i] = f[i] - acc;
+  }
+  for (int i = i1; i < n; ++i) edge(i);
+}
+}  // namespace
+
+void subtract_products(const Band<double>& A, const double* x, const Band<double>& B, const double* y,
+                       const Band<double>* C, const double* z, const double* f, double* r) {
+  assert(B.size() == A.size() && (!C || C->size() == A.size()));
+  if (C) subtract_rows<true>(A, x, B, y, C, z, f, r);
+  else subtract_rows<false>(A, x, B, y, nullptr, z, f, r);
+}
 
 void PivotedBandMatrix::reserve(int capacity, int kl, int ku) {
   kl_ = kl, ku_ = ku, ld_ = 2 * kl + ku + 1, cap_ = capacity;

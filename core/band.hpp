@@ -12,6 +12,19 @@
 
 namespace slidelink {
 
+// Complex products written out: std::complex's operator* guards against
+// inf and NaN with a branch per product (and operator/ with a libgcc call)
+// that the solves here never need, since factor() rejects a pivot that is
+// not finite.
+inline std::complex<double> cmul(const std::complex<double>& a, const std::complex<double>& b) {
+  return {a.real() * b.real() - a.imag() * b.imag(), a.real() * b.imag() + a.imag() * b.real()};
+}
+inline double band_mul(double a, double b) { return a * b; }
+inline std::complex<double> band_mul(const std::complex<double>& a, const std::complex<double>& b) { return cmul(a, b); }
+inline double real_of_product(const std::complex<double>& a, const std::complex<double>& b) {
+  return a.real() * b.real() - a.imag() * b.imag();
+}
+
 // T = double, or std::complex<double> for the complex blocks of a
 // transformed Runge-Kutta stage system (mu^2 M + mu D + K with Im mu > 0:
 // its imaginary part is positive definite, so no pivoting is needed either).
@@ -30,6 +43,8 @@ class Band {
   int size() const { return n_; }
 
   T& operator()(int i, int j) { return data_[static_cast<size_t>(i) * width + (j - i + p)]; }
+  // Row i's band: entry (i, i - p + k) at k = 0 .. 2p (entries outside [0, n) are zero).
+  const T* row(int i) const { return &data_[static_cast<size_t>(i) * width]; }
   T operator()(int i, int j) const { return data_[static_cast<size_t>(i) * width + (j - i + p)]; }
 
   // Adds s * A (4x4 block) at rows/cols [r0, r0+4), clipped to [0, n): a
@@ -44,6 +59,26 @@ class Band {
   bool factor();
   // x <- A^{-1} x after factor().
   void solve(T* x) const;
+  // solve() one row at a time: forward_row for i = 0 .. n-1, then
+  // backward_row for i = n-1 .. 0 (solve_together interleaves systems).
+  void forward_row(int i, T* x) const {
+    const T* a = row(i);
+    if (i >= p) {
+      x[i] -= band_mul(a[0], x[i - 3]) + band_mul(a[1], x[i - 2]) + band_mul(a[2], x[i - 1]);
+    } else {
+      for (int j = 0; j < i; ++j) x[i] -= band_mul(a[j - i + p], x[j]);
+    }
+  }
+  void backward_row(int i, T* x) const {
+    const T* a = row(i);
+    if (i + p < n_) {
+      x[i] = band_mul(x[i] - (band_mul(a[4], x[i + 1]) + band_mul(a[5], x[i + 2]) + band_mul(a[6], x[i + 3])), a[3]);
+    } else {
+      for (int j = i + 1; j < n_; ++j) x[i] -= band_mul(a[j - i + p], x[j]);
+      x[i] = band_mul(x[i], a[p]);
+    }
+  }
+  static_assert(p == 3, "forward_row and backward_row write the full rows out for half-bandwidth 3");
 
   // This <- src without its first `shift` rows and columns (no allocation).
   void assign_tail(const Band& src, int shift);
@@ -56,6 +91,18 @@ class Band {
 };
 
 using BandMatrix = Band<double>;
+
+// r = f - A x - B y - C z (C optional: nullptr), in one pass over the rows:
+// radau's stage residual, three products per stage per sweep. r must not
+// alias x, y or z. All of size A.size().
+// Solves E x = x and C[k] y[k] = y[k] (k < nc <= 2) after factor(), row by
+// row together: the recurrences are independent, so interleaving them
+// hides each one's latency (radau's real and complex blocks).
+void solve_together(const Band<double>& E, double* x, const Band<std::complex<double>>* C,
+                    std::complex<double>* const* y, int nc);
+
+void subtract_products(const Band<double>& A, const double* x, const Band<double>& B, const double* y,
+                       const Band<double>* C, const double* z, const double* f, double* r);
 using ComplexBandMatrix = Band<std::complex<double>>;
 extern template class Band<double>;
 extern template class Band<std::complex<double>>;

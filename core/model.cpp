@@ -1,5 +1,6 @@
 #include "core/model.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "core/mesh.hpp"
@@ -40,6 +41,14 @@ void compile(Model& m) {
   m.rotates = !is_static(m.theta1) || !is_static(m.theta2);
   m.has_gravity = m.gravity.squaredNorm() > 0.0;
   m.mesh_events = mesh_event_times(m);
+  m.profile_breaks.clear();
+  for (const Profile* p : {&m.theta1, &m.theta2, &m.slide}) profile_breaks(*p, m.duration, m.profile_breaks);
+  std::sort(m.profile_breaks.begin(), m.profile_breaks.end());
+  m.profile_breaks.erase(std::unique(m.profile_breaks.begin(), m.profile_breaks.end()), m.profile_breaks.end());
+  m.segment_ends = m.mesh_events;
+  m.segment_ends.insert(m.segment_ends.end(), m.profile_breaks.begin(), m.profile_breaks.end());
+  std::sort(m.segment_ends.begin(), m.segment_ends.end());
+  m.segment_ends.erase(std::unique(m.segment_ends.begin(), m.segment_ends.end()), m.segment_ends.end());
 }
 
 }  // namespace slidelink

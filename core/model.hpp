@@ -104,6 +104,8 @@ struct Model {
   int dofs = 0;                  // 2 (n + 1)
   ElementMatrices em;            // one set: all elements are equal
   std::vector<double> mesh_events;  // sorted times in (0, duration) where a node's status changes [s]
+  std::vector<double> profile_breaks;  // sorted times in (0, duration) where a joint's motion starts or stops [s]
+  std::vector<double> segment_ends;    // both merged: where the run's segments end, duration excluded [s]
   bool segment = false;          // transition element is the free segment
   bool rotates = false;          // theta1 or theta2 moves
   bool has_gravity = false;      // nonzero gravity

@@ -1,6 +1,8 @@
 #pragma once
 // Joint profiles: closed-form q(t), q'(t), q''(t) for one joint.
 
+#include <vector>
+
 namespace slidelink {
 
 enum class ProfileKind { hold, constant_rate, cycloidal };
@@ -21,6 +23,12 @@ struct JointValue {
 };
 
 JointValue evaluate(const Profile& p, double t);
+
+// Times in (0, T) where the profile's derivatives jump (a cycloidal
+// motion's start and end: q''' jumps there), appended to out. The equations
+// are smooth between them, so the integrators end a segment at each one
+// rather than step across a kink in the forcing.
+void profile_breaks(const Profile& p, double T, std::vector<double>& out);
 
 // True when the profile never moves (lets callers skip work).
 bool is_static(const Profile& p);

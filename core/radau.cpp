@@ -52,7 +52,7 @@ class RadauIIA final : public Integrator {
  public:
   explicit RadauIIA(const Model& m)
       : m_(m), dyn_(m), S_(S * m.dofs, hw, hw), E_(m.dofs), b_(Eigen::VectorXd::Zero(S * m.dofs)),
-        Aprev_(b_), rhs_(b_), rs_(b_), qc_(b_), vc_(b_), wr_(Eigen::VectorXd::Zero(m.dofs)),
+        Aprev_(b_), rhs_(b_), rs_(b_), ac_(b_), qc_(b_), vc_(b_), wr_(Eigen::VectorXd::Zero(m.dofs)),
         q0_(Eigen::VectorXd::Zero(m.dofs)), v0_(q0_), a0_(q0_), r0_(q0_), q1_(q0_), v1_(q0_), a1_(q0_),
         qa_(q0_), va_(q0_), aa_(q0_), eq_(q0_), ev_(q0_), zq_(q0_), mzv_(q0_), tmp_(q0_), tmp2_(q0_) {
     for (int s = 0; s < S; ++s) Ms_[s].reserve(m.dofs), Ds_[s].reserve(m.dofs), Ks_[s].reserve(m.dofs);
@@ -206,14 +206,14 @@ class RadauIIA final : public Integrator {
     const System& sys = dyn_.system();
     constexpr int p = BandMatrix::p;
     const double mu0 = tb_.u1 / h;
-    cplx mu[K];
-    for (int k = 1; k < K; ++k) mu[k] = 1.0 / (h * tb_.lam[k]), C_[k].reset(N);
+    cplx mu[K], mu2[K];
+    for (int k = 1; k < K; ++k) mu[k] = 1.0 / (h * tb_.lam[k]), mu2[k] = cmul(mu[k], mu[k]), C_[k].reset(N);
     E_.reset(N);
     for (int i = 0; i < N; ++i)
       for (int j = std::max(0, i - p); j <= std::min(N - 1, i + p); ++j) {
         const double Mij = sys.M(i, j), Kij = sys.K(i, j), Dij = sys.has_D ? sys.D(i, j) : 0.0;
         E_(i, j) = mu0 * mu0 * Mij + mu0 * Dij + Kij;
-        for (int k = 1; k < K; ++k) C_[k](i, j) = mu[k] * mu[k] * Mij + mu[k] * Dij + Kij;
+        for (int k = 1; k < K; ++k) C_[k](i, j) = mu2[k] * Mij + mu[k] * Dij + Kij;
       }
     e_factored_ = E_.factor();
     bool ok = e_factored_ && m_.solver.stage_solve != StageSolve::coupled;
@@ -269,20 +269,13 @@ class RadauIIA final : public Integrator {
           const double* A = &b_[S * i];
           double dq = 0.0, dv = 0.0;
           for (int j = 0; j < S; ++j) dq += tb_.a2[s][j] * A[j], dv += tb_.a[s][j] * A[j];
-          rs_[s * N + i] = A[s];  // stage-major copies for the products
+          ac_[s * N + i] = A[s];  // stage-major copies for the products
           qc_[s * N + i] = h * h * dq;
           vc_[s * N + i] = h * dv;
         }
-      for (int s = 0; s < S; ++s) {
-        double* R = &rs_[s * N];
-        Ms_[s].multiply(R, tmp_.data());
-        Ks_[s].multiply(&qc_[s * N], tmp2_.data());
-        for (int i = 0; i < N; ++i) R[i] = rhs_[s * N + i] - tmp_[i] - tmp2_[i];
-        if (has_D) {
-          Ds_[s].multiply(&vc_[s * N], tmp_.data());
-          for (int i = 0; i < N; ++i) R[i] -= tmp_[i];
-        }
-      }
+      for (int s = 0; s < S; ++s)
+        subtract_products(Ms_[s], &ac_[s * N], Ks_[s], &qc_[s * N], has_D ? &Ds_[s] : nullptr, &vc_[s * N],
+                          &rhs_[s * N], &rs_[s * N]);
       // dA = V blockdiag(lambda-blocks)^-1 V^-1 R.
       for (int i = 0; i < N; ++i) {
         double w = 0.0;
@@ -294,18 +287,19 @@ class RadauIIA final : public Integrator {
           wc_[k][i] = wc;
         }
       }
-      E_.solve(wr_.data());
-      for (int k = 1; k < K; ++k) C_[k].solve(wc_[k].data());
+      cplx* wk[K - 1];
+      for (int k = 1; k < K; ++k) wk[k - 1] = wc_[k].data();
+      solve_together(E_, wr_.data(), &C_[1], wk, K - 1);
       if (corr_) correct(mu0, mu2);
       double dyno = 0.0;
       for (int i = 0; i < N; ++i) {
         const double sq = sv.atol + sv.rtol * std::abs(q0_[i]);
         const double xr = mu0 * mu0 * wr_[i];
         cplx xc[K];
-        for (int k = 1; k < K; ++k) xc[k] = mu2[k] * wc_[k][i];
+        for (int k = 1; k < K; ++k) xc[k] = cmul(mu2[k], wc_[k][i]);
         for (int s = 0; s < S; ++s) {
           double d = tb_.V[s][0].real() * xr;
-          for (int k = 1; k < K; ++k) d += 2.0 * (tb_.V[s][k] * xc[k]).real();
+          for (int k = 1; k < K; ++k) d += 2.0 * real_of_product(tb_.V[s][k], xc[k]);
           b_[S * i + s] += d;
           const double e = h * h * d / sq;
           dyno += e * e;
@@ -558,7 +552,7 @@ class RadauIIA final : public Integrator {
   Eigen::VectorXd Aprev_; // S N: the last accepted step's A (initial guess) [m/s^2 ...]
   Eigen::VectorXd rhs_;   // S N, stage-major: f - D v0 - K (q0 + c h v0) at each stage [N ...]
   Eigen::VectorXd rs_;    // S N, stage-major: Newton residuals [N ...]
-  Eigen::VectorXd qc_, vc_;  // S N, stage-major: h^2 (a^2 A)_s, h (a A)_s [m, m/s ...]
+  Eigen::VectorXd ac_, qc_, vc_;  // S N, stage-major: A_s, h^2 (a^2 A)_s, h (a A)_s [m/s^2, m, m/s ...]
   Eigen::VectorXd wr_;    // N: transformed residual, real block [N ...]
   Eigen::VectorXcd wc_[K];  // N: transformed residuals, complex blocks [N ...]
   Eigen::VectorXd q0_, v0_, a0_;  // N: state and acceleration at t_ [m, m/s, m/s^2 ...]

@@ -93,7 +93,7 @@ RunResult simulate(const Model& m, double interval, const Observer& observe, Int
 
   BucklingWatch buckling;
   buckling.update(m, 0.0);
-  const auto& ev = m.mesh_events;
+  const auto& ev = m.segment_ends;
   const size_t n_seg = ev.size() + 1;
   for (size_t g = 0; g < n_seg; ++g) {
     const double t_a = g == 0 ? 0.0 : ev[g - 1];

@@ -2,6 +2,7 @@
 // differentiation and against the analytic crossing times.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -27,6 +28,32 @@ TEST_CASE("profiles: rates are the derivatives of the values (central difference
   CHECK(evaluate(cyc, 10.0).q == doctest::Approx(2.8));
   CHECK(evaluate(cyc, 4.5).qd == doctest::Approx(0.0));
   CHECK(evaluate(cyc, 2.5).qd == doctest::Approx(2.0 * 1.0 / 4.0));  // peak rate 2 d / T
+}
+
+TEST_CASE("profile breaks: a cycloidal motion's start and end inside the run, merged with the node crossings into the segment ends") {
+  auto breaks = [](const Profile& p, double T) {
+    std::vector<double> b;
+    profile_breaks(p, T, b);
+    return b;
+  };
+  const Profile cyc{ProfileKind::cycloidal, 1.8, 0.0, 1.0, 4.0, 0.5};
+  CHECK(breaks(cyc, 6.0) == std::vector<double>{0.5, 4.5});
+  CHECK(breaks(cyc, 3.0) == std::vector<double>{0.5});       // ends after the run
+  CHECK(breaks(cyc, 4.5) == std::vector<double>{0.5});       // ends with it
+  CHECK(breaks({ProfileKind::cycloidal, 1.8, 0.0, 1.0, 4.0, 0.0}, 6.0) == std::vector<double>{4.0});  // starts with it
+  CHECK(breaks({ProfileKind::cycloidal, 1.8, 0.0, 0.0, 4.0, 0.5}, 6.0).empty());  // no motion
+  CHECK(breaks({ProfileKind::constant_rate, 1.8, 0.3, 0.0, 1.0, 0.0}, 6.0).empty());
+  CHECK(breaks({ProfileKind::hold, 1.8, 0.0, 0.0, 1.0, 0.0}, 6.0).empty());
+
+  // fig13: all three joints end their motion at 4 s; the slide crosses nodes before that.
+  const Model m = load_case(test::repo_path("cases/fig13_config2_forward.json"), {"beam.elements=8"});
+  REQUIRE(m.profile_breaks == std::vector<double>{4.0});
+  REQUIRE(!m.mesh_events.empty());
+  CHECK(m.segment_ends.size() == m.mesh_events.size() + 1);
+  CHECK(std::is_sorted(m.segment_ends.begin(), m.segment_ends.end()));
+  CHECK(std::adjacent_find(m.segment_ends.begin(), m.segment_ends.end()) == m.segment_ends.end());
+  CHECK(std::count(m.segment_ends.begin(), m.segment_ends.end(), 4.0) == 1);
+  for (double t : m.mesh_events) CHECK(std::count(m.segment_ends.begin(), m.segment_ends.end(), t) == 1);
 }
 
 TEST_CASE("arm kinematics: hub-frame origin rates match finite differences (tol 1e-6)") {

@@ -41,6 +41,60 @@ TEST_CASE("pivoted band LU solves like dense LU, also with zero diagonal entries
   }
 }
 
+TEST_CASE("band LU without pivoting, real and complex: solve, solve_together and subtract_products against dense algebra (rel 1e-12)") {
+  using cd = std::complex<double>;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  constexpr int p = BandMatrix::p;
+  for (int n : {1, 2, 3, 4, 5, 6, 7, 9, 40}) {
+    INFO("n = " << n);
+    BandMatrix E(n), A(n), B(n), C(n);
+    ComplexBandMatrix Z[2] = {ComplexBandMatrix(n), ComplexBandMatrix(n)};
+    for (BandMatrix* X : {&E, &A, &B, &C}) X->reset(n);
+    for (ComplexBandMatrix& X : Z) X.reset(n);
+    for (int i = 0; i < n; ++i)
+      for (int j = std::max(0, i - p); j <= std::min(n - 1, i + p); ++j) {
+        const double dom = i == j ? 8.0 : 0.0;  // diagonally dominant: no pivoting needed
+        E(i, j) = dom + u(rng), A(i, j) = u(rng), B(i, j) = u(rng), C(i, j) = u(rng);
+        for (ComplexBandMatrix& X : Z) X(i, j) = cd(dom + u(rng), (i == j ? 3.0 : 0.0) + u(rng));
+      }
+    const Eigen::MatrixXd Ed = E.dense();
+    const Eigen::MatrixXcd Zd[2] = {Z[0].dense(), Z[1].dense()};
+    Eigen::VectorXd x(n), f(n), xa(n), xb(n), xc(n);
+    Eigen::VectorXcd y[2] = {Eigen::VectorXcd(n), Eigen::VectorXcd(n)};
+    for (int i = 0; i < n; ++i) {
+      x[i] = u(rng), f[i] = u(rng), xa[i] = u(rng), xb[i] = u(rng), xc[i] = u(rng);
+      for (auto& v : y) v[i] = cd(u(rng), u(rng));
+    }
+    // r = f - A xa - B xb (- C xc)
+    Eigen::VectorXd r(n);
+    const Eigen::VectorXd r2 = f - A.dense() * xa - B.dense() * xb, r3 = r2 - C.dense() * xc;
+    subtract_products(A, xa.data(), B, xb.data(), &C, xc.data(), f.data(), r.data());
+    CHECK((r - r3).norm() <= 1e-12 * r3.norm());
+    subtract_products(A, xa.data(), B, xb.data(), nullptr, xc.data(), f.data(), r.data());
+    CHECK((r - r2).norm() <= 1e-12 * r2.norm());
+
+    REQUIRE(E.factor());
+    for (ComplexBandMatrix& X : Z) REQUIRE(X.factor());
+    Eigen::VectorXd xs = x;
+    E.solve(xs.data());
+    CHECK((Ed * xs - x).norm() <= 1e-12 * Ed.norm() * xs.norm());
+    Eigen::VectorXcd ys[2] = {y[0], y[1]};
+    for (int k = 0; k < 2; ++k) {
+      Z[k].solve(ys[k].data());
+      CHECK((Zd[k] * ys[k] - y[k]).norm() <= 1e-12 * Zd[k].norm() * ys[k].norm());
+    }
+    for (int nc : {0, 1, 2}) {  // together: the same numbers as one by one
+      Eigen::VectorXd xt = x;
+      Eigen::VectorXcd yt[2] = {y[0], y[1]};
+      cd* yp[2] = {yt[0].data(), yt[1].data()};
+      solve_together(E, xt.data(), Z, yp, nc);
+      CHECK(xt == xs);
+      for (int k = 0; k < nc; ++k) CHECK(yt[k] == ys[k]);
+    }
+  }
+}
+
 TEST_CASE("Radau IIA tableaus from their definition: S = 3 equals RADAU5's closed forms, S = 5 has order 9 and a = V diag(lambda) V^-1") {
   const double s6 = std::sqrt(6.0);
   const Tableau<3> t3;
@@ -191,8 +245,34 @@ TEST_CASE("radau9's first-node correction keeps a fine deploying mesh off the di
   CHECK(su.direct_solves > su.steps / 5);
   CHECK(st.direct_solves == 0);
   CHECK(st.newton_iters < su.newton_iters);
-  CHECK(d < 1e-6);   // measured 6.4e-7: each run at its own steps, at the rtol 1e-6 level
-  CHECK(du < 1e-6);  // measured 3.4e-7
+  // Measured 1.9e-8 and 1.7e-8. Before segments ended at the end of the
+  // motion (t = 4 s) the runs stepped across that kink each at its own
+  // steps and differed there by 6.4e-7 and 3.4e-7.
+  CHECK(d < 1e-7);
+  CHECK(du < 1e-7);
+}
+
+TEST_CASE("radau9 ends a segment where the motion stops: no error jump at the kink (fig13 with end mass, n = 4, against rtol 1e-10)") {
+  // The cycloidal profiles end at t = 4 s, where the third derivative of
+  // the joint values (and so the rate of the inertial forcing) jumps; a
+  // step across it is not of the method's order there.
+  const Model m = load_case(test::repo_path("cases/fig13_config2_forward_endmass.json"), {"beam.elements=4"});
+  REQUIRE(m.profile_breaks == std::vector<double>{4.0});
+  Model tight = m;
+  tight.solver.rtol = 1e-10, tight.solver.atol = 1e-13;
+  const TipTrace run = tip_trace(m, 0.005), ref = tip_trace(tight, 0.005);
+  REQUIRE(run.result.ok);
+  REQUIRE(ref.result.ok);
+  CHECK(run.result.stats.segments == static_cast<int>(m.segment_ends.size()) + 1);
+  double before = 0.0, after = 0.0;
+  for (size_t i = 0; i < run.t.size(); ++i) {
+    const double e = std::abs(run.tip[i] - ref.tip[i]) / ref.peak();
+    (run.t[i] <= 4.0 ? before : after) = std::max(run.t[i] <= 4.0 ? before : after, e);
+  }
+  INFO("max error / peak up to 4 s " << before << ", after " << after);
+  CHECK(before < 1e-6);
+  // Measured 4.0e-8 and 4.1e-8; stepping across t = 4 s it was 2.3e-7 after.
+  CHECK(after < 2.0 * before);
 }
 
 TEST_CASE("radau5 and radau9 are L-stable: the stiff exit node does not bound their step as it bounds dopri5's") {

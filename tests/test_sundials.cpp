@@ -80,7 +80,7 @@ TEST_CASE("cvode_bdf and cvode_adams agree with dopri5 on fig04 (rtol 1e-9 vs 1e
     const double rel = error_metrics(tr.tip, ref.tip).max_abs / ref.peak();
     INFO(method << ": " << tr.result.stats.steps << " steps, max difference / peak = " << rel);
     CHECK(rel < 1e-6);
-    CHECK(tr.result.stats.segments == static_cast<int>(m.mesh_events.size()) + 1);
+    CHECK(tr.result.stats.segments == static_cast<int>(m.segment_ends.size()) + 1);
   }
 }
 
