@@ -8,6 +8,7 @@
 #include "core/convergence.hpp"
 #include "core/csv.hpp"
 #include "core/load.hpp"
+#include "core/modal.hpp"
 #include "core/simulate.hpp"
 #include "core/statics.hpp"
 
@@ -100,6 +101,16 @@ int info(const std::string& path, const std::vector<std::string>& sets) {
   const Eigen::VectorXd w = natural_frequencies(m, L0, 3);
   std::printf("frequencies  (bending, t = 0):");
   for (int i = 0; i < w.size(); ++i) std::printf("  %.5g rad/s (%.4g Hz)", w[i], w[i] / (2 * M_PI));
+  if (m.initial_tip_deflection != 0.0) {
+    const ModalContent c = initial_modal_content(m);
+    if (c.tip.size() > 0) {
+      std::printf("\ninitial shape modes with more than 1e-3 / 1e-4 / 1e-5 / 1e-6 of the tip deflection reach");
+      for (double e : {1e-3, 1e-4, 1e-5, 1e-6}) std::printf(" %s%.5g", e == 1e-3 ? "" : "/ ", c.fastest_above(e));
+      const int top = static_cast<int>(c.tip.size()) - 1;
+      std::printf(" rad/s (the mesh's top mode: %.5g rad/s, %.2g of it)", c.omega[top],
+                  std::abs(c.tip[top] / c.tip.sum()));
+    }
+  }
   std::printf("\nnode crossings (%zu; exit + release length and quasi-static limit):", m.mesh_events.size());
   for (double t : m.mesh_events) std::printf(" %.6g", t);
   std::printf(" s\n");

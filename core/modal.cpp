@@ -3,9 +3,11 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
+#include "core/assemble.hpp"
 #include "core/integrator.hpp"
 #include "core/simulate.hpp"
 
@@ -144,6 +146,32 @@ std::optional<TipTrace> exact_lti_tip_trace(const Model& m, double interval, std
   tr.result.stats.segments = 1;
   tr.cpu_ms = cpu_ms() - t0;
   return tr;
+}
+
+ModalContent initial_modal_content(const Model& m) {
+  ModalContent c;
+  const State s0 = initial_state(m);
+  const MeshStatus& s = s0.mesh;
+  const int N = s.active_dofs;
+  if (N == 0) return c;
+  BandMatrix M(m.dofs), K(m.dofs);
+  assemble_mass(m, s, M);
+  assemble_bending(m, s, K);
+  const Eigen::MatrixXd Md = M.dense();
+  Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> es(K.dense(), Md);  // phi^T M phi = I
+  const Eigen::MatrixXd& phi = es.eigenvectors();
+  const Eigen::VectorXd a = phi.transpose() * (Md * s0.q.segment(s.dof_offset, N));
+  c.omega = es.eigenvalues().cwiseMax(0.0).cwiseSqrt();
+  c.tip = a.cwiseProduct(phi.row(N - 2).transpose());
+  return c;
+}
+
+double ModalContent::fastest_above(double fraction) const {
+  const double total = std::abs(tip.sum());
+  double w = 0.0;
+  for (int k = 0; k < tip.size(); ++k)
+    if (std::abs(tip[k]) > fraction * total) w = std::max(w, omega[k]);
+  return w;
 }
 
 }  // namespace slidelink

@@ -54,4 +54,21 @@ std::optional<LtiSolution> lti_solution(const Model& m, std::string* why = nullp
 // result.ok, result.t_end = duration, stats all zero. nullopt when refused.
 std::optional<TipTrace> exact_lti_tip_trace(const Model& m, double interval, std::string* why = nullptr);
 
+// The initial state resolved into the bending modes of the mesh at t = 0
+// (held beam, M-orthonormal phi_k): q(0) = sum_k a_k phi_k, a_k = phi_k^T M q(0).
+// An accurate run follows every mode whose part of the tip is above its
+// tip error E, so the fastest such mode sets the steps an integrator held
+// to E needs. From the static tip-load shape the part of cantilever mode k
+// is 12 / (beta_k L)^4 of the tip deflection: above E up to a frequency
+// that does not depend on n, which a coarse mesh lacks (fig07 at 1e-6 of
+// peak: 14.4k rad/s; the n = 4 mesh's top mode is at 924). Dense: for
+// `info` and tests.
+struct ModalContent {
+  Eigen::VectorXd omega;  // N: frequencies, ascending [rad/s]
+  Eigen::VectorXd tip;    // N: a_k phi_k(tip), each mode's part of the initial tip deflection (they sum to it) [m]
+  // The fastest mode whose |tip part| exceeds `fraction` of the initial tip deflection [rad/s]; 0 if none.
+  double fastest_above(double fraction) const;
+};
+ModalContent initial_modal_content(const Model& m);
+
 }  // namespace slidelink

@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "core/assemble.hpp"
+#include "core/modal.hpp"
 #include "core/statics.hpp"
 #include "tests/support.hpp"
 
@@ -150,4 +151,35 @@ TEST_CASE("short free length: the free-segment transition element keeps n = 4 wi
     CHECK(std::abs(e_seg) < 6e-3);
     if (L < 0.9) CHECK(e_full < -0.08);
   }
+}
+
+TEST_CASE("the static tip-load shape's modal content: cantilever mode k carries 12 / (beta_k L)^4 of the tip deflection, the mesh's top mode's part falls as n^-3") {
+  // From phi_k(L)^2 = 4 / (rho L) for M-orthonormal cantilever modes:
+  // a_k phi_k(L) = phi_k(L)^2 P / omega_k^2 = 12 / (beta_k L)^4 of P L^3 / (3 EI).
+  const ModalContent c = initial_modal_content(fixed(1.8, 32));
+  REQUIRE(c.tip.size() == 32);  // 16 free elements, the exit node clamped
+  const double tip0 = c.tip.sum();
+  CHECK(tip0 == doctest::Approx(-0.005).epsilon(1e-12));  // the parts sum to the initial tip deflection
+  for (int k = 0; k < 3; ++k) {
+    const double exact = 12.0 / std::pow(kBetaL[k], 4);
+    INFO("mode " << k + 1 << ": " << c.tip[k] / tip0 << " of the tip, exact " << exact);
+    CHECK(c.tip[k] / tip0 == doctest::Approx(exact).epsilon(3e-4));  // measured 2.6e-7, 1.0e-5, 7.9e-5
+  }
+  double prev = 0.0;
+  for (int n : {8, 16, 32, 64}) {
+    const ModalContent cn = initial_modal_content(fixed(1.8, n));
+    const double top = std::abs(cn.tip[cn.tip.size() - 1] / cn.tip.sum());
+    INFO("n = " << n << ": top mode " << cn.omega[cn.omega.size() - 1] << " rad/s, " << top << " of the tip");
+    if (prev > 0.0) CHECK(prev / top == doctest::Approx(8.0).epsilon(0.1));  // measured 8.4, 8.0, 8.0
+    prev = top;
+  }
+  // The fastest mode above 1e-5 of the tip: a physical mode once the mesh
+  // resolves it, the same at n = 64 and 128 (within 0.1%); at n = 4 the
+  // mesh's top mode, far below it.
+  const double w64 = initial_modal_content(fixed(1.8, 64)).fastest_above(1e-5);
+  const double w128 = initial_modal_content(fixed(1.8, 128)).fastest_above(1e-5);
+  const ModalContent c4 = initial_modal_content(fixed(1.8, 4));
+  CHECK(w128 == doctest::Approx(w64).epsilon(1e-3));
+  CHECK(c4.fastest_above(1e-5) == c4.omega[c4.omega.size() - 1]);
+  CHECK(c4.fastest_above(1e-5) < 0.25 * w64);
 }
