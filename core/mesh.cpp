@@ -54,7 +54,7 @@ std::vector<double> mesh_event_times(const Model& m) {
           const double te = 0.5 * (a + b);
           const bool outward = evaluate(m.slide, te).qd > 0.0;
           const bool counts = li == 0 || (li == 1 ? !outward : outward);
-          if (counts && te > 1e-12 * T && te < T * (1.0 - 1e-12)) events.push_back(te);
+          if (counts && inside_run(te, T)) events.push_back(te);
         }
         t0 = t1;
         f0 = f1;

@@ -7,6 +7,13 @@
 
 namespace slidelink {
 
+namespace {
+void sort_unique(std::vector<double>& v) {
+  std::sort(v.begin(), v.end());
+  v.erase(std::unique(v.begin(), v.end()), v.end());
+}
+}  // namespace
+
 const char* to_string(Formulation f) { return f == Formulation::paper ? "paper" : "consistent"; }
 
 const char* to_string(TransitionElement t) {
@@ -43,12 +50,10 @@ void compile(Model& m) {
   m.mesh_events = mesh_event_times(m);
   m.profile_breaks.clear();
   for (const Profile* p : {&m.theta1, &m.theta2, &m.slide}) profile_breaks(*p, m.duration, m.profile_breaks);
-  std::sort(m.profile_breaks.begin(), m.profile_breaks.end());
-  m.profile_breaks.erase(std::unique(m.profile_breaks.begin(), m.profile_breaks.end()), m.profile_breaks.end());
+  sort_unique(m.profile_breaks);
   m.segment_ends = m.mesh_events;
   m.segment_ends.insert(m.segment_ends.end(), m.profile_breaks.begin(), m.profile_breaks.end());
-  std::sort(m.segment_ends.begin(), m.segment_ends.end());
-  m.segment_ends.erase(std::unique(m.segment_ends.begin(), m.segment_ends.end()), m.segment_ends.end());
+  sort_unique(m.segment_ends);
 }
 
 }  // namespace slidelink

@@ -29,7 +29,7 @@ JointValue evaluate(const Profile& p, double t) {
 void profile_breaks(const Profile& p, double T, std::vector<double>& out) {
   if (p.kind != ProfileKind::cycloidal || p.delta == 0.0) return;
   for (double t : {p.begin, p.begin + p.time})
-    if (t > 1e-12 * T && t < T * (1.0 - 1e-12)) out.push_back(t);
+    if (inside_run(t, T)) out.push_back(t);
 }
 
 bool is_static(const Profile& p) {

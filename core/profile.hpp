@@ -24,6 +24,10 @@ struct JointValue {
 
 JointValue evaluate(const Profile& p, double t);
 
+// t lies inside (0, T), not within round-off of either end: an event
+// there would only make an empty segment.
+inline bool inside_run(double t, double T) { return t > 1e-12 * T && t < T * (1.0 - 1e-12); }
+
 // Times in (0, T) where the profile's derivatives jump (a cycloidal
 // motion's start and end: q''' jumps there), appended to out. The equations
 // are smooth between them, so the integrators end a segment at each one
