@@ -59,10 +59,13 @@ int run(const RunArgs& a) {
     if (r.stats.newton_iters > 0 || r.stats.direct_solves > 0)
       newton = ", " + std::to_string(r.stats.newton_iters) + " Newton sweeps, " +
                std::to_string(r.stats.direct_solves) + " direct stage solves";
-    std::fprintf(stderr,
-                 "%s: %ld rows -> %s  (%s, %s, n=%d; %ld steps, %ld rejected%s, %.2f ms)\n",
-                 m.name.c_str(), trace.rows(), out.c_str(), to_string(m.formulation),
-                 to_string(m.solver.method), m.beam.elements, r.stats.steps, r.stats.rejected,
+    char disc[96];
+    if (m.beam.discretisation == Discretisation::spectral)
+      std::snprintf(disc, sizeof disc, "spectral, %d modes, Radau IIA %d stages", m.beam.modes, m.solver.stages);
+    else
+      std::snprintf(disc, sizeof disc, "%s, n=%d", to_string(m.solver.method), m.beam.elements);
+    std::fprintf(stderr, "%s: %ld rows -> %s  (%s, %s; %ld steps, %ld rejected%s, %.2f ms)\n", m.name.c_str(),
+                 trace.rows(), out.c_str(), to_string(m.formulation), disc, r.stats.steps, r.stats.rejected,
                  newton.c_str(), ms);
   }
   return ok;
@@ -82,6 +85,10 @@ int info(const std::string& path, const std::vector<std::string>& sets) {
               m.solver.atol, m.solver.rho_inf);
   std::printf("beam         L_t %g m, rho %g kg/m, EI %g N m^2, end mass %g kg\n", m.beam.length,
               m.beam.mass_per_length, m.beam.EI, m.beam.end_mass);
+  if (m.beam.discretisation == Discretisation::spectral)
+    std::printf("discretisation  spectral reference: %d integrated Legendre functions in eta = x / L, "
+                "Radau IIA with %d stages (the mesh below is not used)\n",
+                m.beam.modes, m.solver.stages);
   std::printf("mesh         %d elements of %g m, %d nodes, %d DOFs; release length %g m\n",
               m.beam.elements, m.element_length, m.nodes, m.dofs, m.release_length);
   std::printf("transition   %s element; quasi-static below %g m of free length (%g m while deploying)\n",

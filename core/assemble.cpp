@@ -80,9 +80,13 @@ void assemble_dkf(const Model& m, const Kinematics& k, const MeshStatus& s, Syst
   const Vec4 f0 = -wd * em.e - (k.a_perp + 2.0 * w * Sd - g_perp) * em.a +
                   c * (Sd * w * em.d + Sd * k.v_perp * em.b);
   const bool forced = f1.squaredNorm() + f0.squaredNorm() > 0.0;
-  sys.has_D = convective && Sd != 0.0;
+  // The paper's gyroscopic term, on every element; the free segment's own
+  // velocity coupling is added by free_segment() alone. (Adding G wherever
+  // D was nonzero put the paper's term into the consistent model whenever a
+  // free segment was present: issue 12, 0.56% of peak on fig04 at any n.)
+  const bool gyroscopic = convective && Sd != 0.0;
   const Mat4 G = Sd * (em.C.transpose() - em.C);
-  if (m.segment && s.transition >= 0) sys.has_D = true;
+  sys.has_D = gyroscopic || (m.segment && s.transition >= 0);
 
   // Axial force carried through element i from everything outboard of it.
   double T = paper ? 0.0 : me * (w2 * Se - A);
@@ -101,7 +105,7 @@ void assemble_dkf(const Model& m, const Kinematics& k, const MeshStatus& s, Syst
     Mat4 Ke = bending(m, s, i) + K_common;
     if (tension) Ke += (w2 * Si - A) * em.ka1 + T * em.Bn;
     sys.K.add_block(r, Ke);
-    if (sys.has_D) sys.D.add_block(r, G);
+    if (gyroscopic) sys.D.add_block(r, G);
     if (forced) {
       const Vec4 fe = Si * f1 + f0;
       for (int a = 0; a < 4; ++a)

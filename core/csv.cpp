@@ -18,17 +18,16 @@ CsvTrace::CsvTrace(const Model& m) : m_(m), text_(header()) {
 
 void CsvTrace::add(const Sample& s) {
   const Kinematics& k = *s.kin;
-  const Eigen::VectorXd& q = *s.q;
-  const double w = q[m_.dofs - 2], slope = q[m_.dofs - 1];
+  const double w = s.tip_deflection, slope = s.tip_slope;
   const double L = k.L.q;
   const Eigen::Vector2d tip = k.o + (m_.hub.length + L) * k.e1 + w * k.e2;
-  const int tr = s.mesh->transition;
+  const int tr = s.mesh ? s.mesh->transition : -1;
   char buf[640];
   const int len = std::snprintf(
       buf, sizeof buf, "%.10g,%.10g,%.10e,%d,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10e,%.10e,%.10e\n",
       s.t, L, w, tr + 1, tr >= 0 ? s.mesh->transition_free : 0.0, k.theta1.q, k.theta2.q,
       k.theta, k.o.x(), k.o.y(), tip.x(), tip.y(), slope,
-      elastic_energy(m_, *s.mesh, q, *s.qd, k.L.qd), exit_axial_load(m_, k).tension);
+      s.elastic_energy, exit_axial_load(m_, k).tension);
   text_.append(buf, static_cast<size_t>(len));
   ++rows_;
 }

@@ -224,7 +224,8 @@ Model model_from_json(const json& j, const std::string& default_name) {
       Formulation::consistent);
   {
     Reader b = top.object("beam");
-    b.allow({"length", "mass_per_length", "EI", "elements", "end_mass", "transition_element"});
+    b.allow({"length", "mass_per_length", "EI", "elements", "end_mass", "transition_element", "discretisation",
+             "modes"});
     m.beam.length = b.positive("length");
     m.beam.mass_per_length = b.positive("mass_per_length");
     m.beam.EI = b.positive("EI");
@@ -243,6 +244,15 @@ Model model_from_json(const json& j, const std::string& default_name) {
       throw LoadError(b.path("transition_element"),
                       "free_segment is derived in the consistent (material) description; "
                       "use it with formulation \"consistent\"");
+    m.beam.discretisation = b.choice<Discretisation>(
+        "discretisation", {{"fe", Discretisation::fe}, {"spectral", Discretisation::spectral}}, Discretisation::fe);
+    if (m.beam.discretisation == Discretisation::spectral && m.formulation == Formulation::paper)
+      throw LoadError(b.path("discretisation"),
+                      "the spectral reference carries the consistent formulation only; "
+                      "use it with formulation \"consistent\"");
+    const long modes = b.integer("modes", m.beam.modes);
+    if (modes < 2 || modes > 200) throw LoadError(b.path("modes"), "must be in [2, 200], got " + std::to_string(modes));
+    m.beam.modes = static_cast<int>(modes);
     b.finish();
   }
   {
@@ -289,7 +299,7 @@ Model model_from_json(const json& j, const std::string& default_name) {
   }
   {
     Reader s = top.object("solver", false);
-    s.allow({"method", "dt", "rtol", "atol", "rho_inf", "release_length", "quasi_static_length", "quasi_static_deploy_length", "stage_solve", "h_min",
+    s.allow({"method", "dt", "rtol", "atol", "rho_inf", "release_length", "quasi_static_length", "quasi_static_deploy_length", "stage_solve", "stages", "h_min",
              "max_steps"});
     SolverDef& sv = m.solver;
     sv.method = s.choice<Method>("method",
@@ -315,6 +325,10 @@ Model model_from_json(const json& j, const std::string& default_name) {
         "stage_solve",
         {{"transformed", StageSolve::transformed}, {"uncorrected", StageSolve::uncorrected}, {"coupled", StageSolve::coupled}},
         sv.stage_solve);
+    const long stages = s.integer("stages", sv.stages);
+    if (stages < 1 || stages > 9 || stages % 2 == 0)
+      throw LoadError(s.path("stages"), "must be 1, 3, 5, 7 or 9, got " + std::to_string(stages));
+    sv.stages = static_cast<int>(stages);
     sv.h_min = s.positive("h_min", sv.h_min);
     sv.max_steps = s.integer("max_steps", sv.max_steps);
     if (sv.max_steps < 1) throw LoadError(s.path("max_steps"), "must be >= 1");

@@ -20,6 +20,8 @@ const char* to_string(TransitionElement t) {
   return t == TransitionElement::free_segment ? "free_segment" : "full_length";
 }
 
+const char* to_string(Discretisation d) { return d == Discretisation::spectral ? "spectral" : "fe"; }
+
 const char* to_string(Method m) {
   switch (m) {
     case Method::generalized_alpha: return "generalized_alpha";

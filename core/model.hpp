@@ -17,6 +17,9 @@ enum class Formulation { paper, consistent };
 // The transition element: the paper's (full-length mass, free-length
 // stiffness) or the free segment of core/segment.hpp (consistent only).
 enum class TransitionElement { full_length, free_segment };
+// The FE mesh of core/ (the product) or the spectral Galerkin reference of
+// core/spectral/ (physics.md section 7a), which shares no code with it.
+enum class Discretisation { fe, spectral };
 // cvode_* are provided by the optional sundials/ library (registered at start-up).
 enum class Method { generalized_alpha, dopri5, cvode_bdf, cvode_adams, radau5, radau9 };
 // How the Radau methods solve their stage equations: simplified Newton on the
@@ -29,6 +32,7 @@ enum class StageSolve { transformed, uncorrected, coupled };
 const char* to_string(Formulation f);
 const char* to_string(Method m);
 const char* to_string(TransitionElement t);
+const char* to_string(Discretisation d);
 
 struct BeamDef {
   double length = 0.0;           // L_t [m]
@@ -38,6 +42,8 @@ struct BeamDef {
   double end_mass = 0.0;         // m_e at the tip [kg]
   // Default: free_segment with the consistent formulation, full_length with the paper's.
   TransitionElement transition = TransitionElement::full_length;
+  Discretisation discretisation = Discretisation::fe;
+  int modes = 24;                // spectral: basis functions in eta (docs/spectral.md)
 };
 
 struct HubDef {
@@ -77,6 +83,7 @@ struct SolverDef {
   // Retracting, 0.05 l stays: without it radau9 needs 12x more. [m]
   double quasi_static_deploy_length = -1.0;  // < 0 = default
   StageSolve stage_solve = StageSolve::transformed;  // radau5 / radau9
+  int stages = 5;                // spectral: Radau IIA stages (odd; order 2 stages - 1)
   double h_min = 1e-12;         // dopri5 step-size collapse threshold [s]
   long max_steps = 20'000'000;  // either method, whole run
 };

@@ -5,6 +5,8 @@
 
 #include "core/assemble.hpp"
 #include "core/integrator.hpp"
+#include "core/shape.hpp"
+#include "core/spectral/simulate.hpp"
 #include "core/statics.hpp"
 
 namespace slidelink {
@@ -33,6 +35,9 @@ MeshStatus segment_status(const Model& m, double a, double b) {
 }
 
 // A node that entered the hub is held straight: zero its DOFs and rates.
+// (A node released from a free segment starts at rest too; giving it the
+// segment's field and material rates at its position instead changed no
+// digit of fig04 at n = 8..64: the stiff short segment relaxes it at once.)
 void freeze_entered(State& s, const MeshStatus& next) {
   for (int i = 0; i < next.dof_offset; ++i) s.q[i] = 0.0, s.qd[i] = 0.0;
   s.mesh = next;
@@ -70,6 +75,7 @@ struct BucklingWatch {
 }  // namespace
 
 RunResult simulate(const Model& m, double interval, const Observer& observe) {
+  if (m.beam.discretisation == Discretisation::spectral) return spectral::simulate(m, interval, observe);
   auto integ = make_integrator(m);
   return simulate(m, interval, observe, *integ);
 }
@@ -86,7 +92,12 @@ RunResult simulate(const Model& m, double interval, const Observer& observe, Int
     const Kinematics k = arm_kinematics(m, t);
     MeshStatus ms = s.mesh;
     update_free_length(m, ms, k.L.q);
-    observe(Sample{t, &k, &ms, &q, &v});
+    Sample smp{t, &k, &ms, &q, &v};
+    smp.tip_deflection = q[m.dofs - 2];
+    smp.tip_slope = q[m.dofs - 1];
+    smp.elastic_energy = elastic_energy(m, ms, q, v, k.L.qd);
+    smp.exit_curvature = shape_at(m, q, m.beam.length - k.L.q + 1e-9 * m.element_length, k.L.q).curv;
+    observe(smp);
   };
   if (observe) emit(0.0, s.q, s.qd);
   next = 1;

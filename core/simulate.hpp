@@ -17,6 +17,11 @@ struct Sample {
   const MeshStatus* mesh = nullptr;
   const Eigen::VectorXd* q = nullptr;   // 2(n+1) [m, rad]
   const Eigen::VectorXd* qd = nullptr;  // 2(n+1) [m/s, rad/s]
+  // What every discretisation answers (FE: from q, qd; spectral: q, qd, mesh are null).
+  double tip_deflection = 0.0;  // [m]
+  double tip_slope = 0.0;       // [rad]
+  double elastic_energy = 0.0;  // 1/2 int rho (Du/Dt)^2 + 1/2 int EI u''^2 (+ end mass) [J]
+  double exit_curvature = 0.0;  // u'' at the hub exit [1/m]
 };
 
 using Observer = std::function<void(const Sample&)>;

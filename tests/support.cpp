@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include "core/assemble.hpp"
 
 namespace slidelink::test {
 
@@ -14,9 +13,9 @@ Trace run_trace(const Model& m, double interval, bool energy) {
   Trace tr;
   tr.result = simulate(m, interval > 0 ? interval : m.output_interval, [&](const Sample& s) {
     tr.t.push_back(s.t);
-    tr.tip.push_back((*s.q)[m.dofs - 2]);
+    tr.tip.push_back(s.tip_deflection);
     tr.L.push_back(s.kin->L.q);
-    if (energy) tr.energy.push_back(elastic_energy(m, *s.mesh, *s.q, *s.qd, s.kin->L.qd));
+    if (energy) tr.energy.push_back(s.elastic_energy);
   });
   return tr;
 }

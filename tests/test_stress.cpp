@@ -35,16 +35,17 @@ TEST_CASE("stress: fast deployment (3 m/s) while spinning (2 rad/s) - integrator
   CHECK(d < 2e-3);
 }
 
-TEST_CASE("stress: deep retraction 3.2 -> 0.3 m - integrators within 3.5e-2 of peak at dt = 2.5e-5 (~100% apart without the quasi-static rule)") {
+TEST_CASE("stress: deep retraction 3.2 -> 0.3 m - integrators within 3.5e-2 of peak at dt = 2.5e-5, twice as far apart without the quasi-static rule") {
   // At 0.3 m the single short element rings at ~540 rad/s and the free
   // segment's own mode above 0.05 l at ~2e4 rad/s: generalized-alpha damps
-  // what dopri5 resolves. Measured: dt 1e-3: 58%, 1e-4: 5.6%, 2.5e-5: 2.8%, 1e-5: 1.5%.
+  // what dopri5 resolves. Measured: dt 1e-3: 58%, 1e-4: 5.6%, 2.5e-5: 3.3%
+  // (7.0% without the rule; 100% before the gyroscopic fix of issue 12).
   const double d = disagreement(stress("deep_retraction"), {"solver.dt=2.5e-5"});
   INFO("disagreement " << d);
   CHECK(d < 3.5e-2);
   const double off = disagreement(stress("deep_retraction"), {"solver.dt=2.5e-5", "solver.quasi_static_length=0"});
   INFO("without the quasi-static rule " << off);
-  CHECK(off > 10 * d);  // the rule is what makes them agree
+  CHECK(off > 1.5 * d);  // the rule is what makes them agree
 }
 
 TEST_CASE("stress: a node exactly at, 1e-9 m inside and 1e-9 m outside the exit at t = 0") {
