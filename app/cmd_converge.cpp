@@ -32,7 +32,22 @@ struct ConvergeArgs {
   std::vector<std::string> sets;
   std::vector<int> elements{4, 8, 16, 32, 64};
   bool as_is = false;
+  std::string reference = "finest";  // or "spectral"
 };
+
+// The spectral reference for `converge --reference spectral`, unless the user
+// sets beam.modes or solver.*: 40 modes at rtol 1e-9 are within ~1e-6 of peak
+// of the converged answer on fig04 (docs/spectral.md).
+std::vector<std::string> spectral_reference_sets(const std::vector<std::string>& sets) {
+  std::vector<std::string> s = sets;
+  s.push_back("beam.discretisation=spectral");
+  auto has = [&](const char* prefix) {
+    return std::any_of(sets.begin(), sets.end(), [&](const std::string& x) { return x.rfind(prefix, 0) == 0; });
+  };
+  if (!has("beam.modes")) s.push_back("beam.modes=40");
+  if (!has("solver.")) s.insert(s.end(), {"solver.rtol=1e-9", "solver.atol=1e-16"});
+  return s;
+}
 
 bool user_sets_solver(const std::vector<std::string>& sets) {
   return std::any_of(sets.begin(), sets.end(), [](const std::string& s) { return s.rfind("solver.", 0) == 0; });
@@ -51,6 +66,50 @@ std::string fmt_g(double x) {
   return b;
 }
 
+bool write_csv(const std::string& path, const std::string& text, const char* cmd) {
+  if (path.empty()) return true;
+  try {
+    AtomicFile f(path);
+    std::fputs(text.c_str(), f.get());
+    f.commit();
+    return true;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: error: %s\n", cmd, e.what());
+    return false;
+  }
+}
+
+// The table of `converge --reference spectral`: every level's true error.
+int report_against_reference(const ConvergeArgs& a, const Model& first, const Model& rm, const TipTrace& ref,
+                             const MeshStudy& st) {
+  const double pk = ref.peak() > 0 ? ref.peak() : 1.0;
+  std::printf("%s: tip deflection against the spectral reference (%d modes, rtol %g, %.0f ms; peak %.6g m)\n"
+              "FE levels: %s, %s\n",
+              first.name.c_str(), rm.beam.modes, rm.solver.rtol, ref.cpu_ms, ref.peak(), to_string(first.formulation),
+              to_string(first.solver.method));
+  std::printf("%6s %11s %10s %11s %10s %7s %7s %11s %9s %9s\n", "n", "max_err[m]", "max/peak", "rms_err[m]",
+              "rms/peak", "p_max", "p_rms", "richardson", "rich/true", "cpu_ms");
+  std::string csv =
+      "elements,max_error,max_error_over_peak,rms_error,rms_error_over_peak,order_max,order_rms,richardson_max,"
+      "richardson_over_true,cpu_ms\n";
+  for (const MeshLevel& lv : st.levels) {
+    const ErrorMetrics& e = lv.vs_reference;
+    const double rt = lv.richardson_max / e.max_abs;
+    std::printf("%6d %11s %10s %11s %10s %7s %7s %11s %9s %9.1f\n", lv.elements, fmt_e(e.max_abs).c_str(),
+                fmt_e(e.max_abs / pk).c_str(), fmt_e(e.rms).c_str(), fmt_e(e.rms / pk).c_str(),
+                fmt_g(lv.order_ref_max).c_str(), fmt_g(lv.order_ref_rms).c_str(), fmt_e(lv.richardson_max).c_str(),
+                fmt_g(rt).c_str(), lv.trace.cpu_ms);
+    char row[512];
+    std::snprintf(row, sizeof row, "%d,%.10e,%.10e,%.10e,%.10e,%.6g,%.6g,%.10e,%.6g,%.6g\n", lv.elements, e.max_abs,
+                  e.max_abs / pk, e.rms, e.rms / pk, lv.order_ref_max, lv.order_ref_rms, lv.richardson_max, rt,
+                  lv.trace.cpu_ms);
+    csv += row;
+  }
+  std::printf("p_* : order from the previous level's error against the reference; richardson: the mesh's own\n"
+              "      estimate of n's error from (n, 2n); rich/true: that estimate over the true error (>= 1 bounds it)\n");
+  return write_csv(a.csv, csv, "slidelink converge") ? ok : io_error;
+}
+
 int converge(const ConvergeArgs& a) {
   const char* cmd = "slidelink converge";
   if (a.elements.size() < 2) {
@@ -66,9 +125,15 @@ int converge(const ConvergeArgs& a) {
   const bool tight = !a.as_is && !user_sets_solver(a.sets);
   if (tight) base.assign(std::begin(kTight), std::end(kTight));
   base.insert(base.end(), a.sets.begin(), a.sets.end());
+  if (a.reference != "finest" && a.reference != "spectral") {
+    std::fprintf(stderr, "%s: error: --reference: expected finest or spectral, got '%s'\n", cmd, a.reference.c_str());
+    return bad_input;
+  }
+  const bool spectral = a.reference == "spectral";
   // Validate every level before the first run (bad input exits 2 at once).
-  Model first;
+  Model first, ref_model;
   try {
+    if (spectral) ref_model = load_case(a.case_path, spectral_reference_sets(a.sets));
     for (int n : a.elements) {
       auto s = base;
       s.push_back("beam.elements=" + std::to_string(n));
@@ -84,11 +149,20 @@ int converge(const ConvergeArgs& a) {
     s.push_back("beam.elements=" + std::to_string(n));
     return load_case(a.case_path, s);
   };
-  const MeshStudy st = mesh_study(model_at, a.elements, first.output_interval);
+  TipTrace ref;
+  if (spectral) {
+    ref = tip_trace(ref_model, first.output_interval);
+    if (!ref.result.ok) {
+      std::fprintf(stderr, "%s: spectral reference: %s (no CSV written)\n", cmd, ref.result.failure.c_str());
+      return numerical_failure;
+    }
+  }
+  const MeshStudy st = mesh_study(model_at, a.elements, first.output_interval, spectral ? &ref : nullptr);
   if (!st.ok) {
     std::fprintf(stderr, "%s: %s (no CSV written)\n", cmd, st.failure.c_str());
     return numerical_failure;
   }
+  if (spectral) return report_against_reference(a, first, ref_model, ref, st);
   const double pk = st.peak > 0 ? st.peak : 1.0;
   std::printf("%s: mesh convergence of the tip deflection (%s, %s, %s); reference n = %d, peak %.6g m\n",
               first.name.c_str(), to_string(first.formulation), to_string(first.solver.method),
@@ -119,17 +193,7 @@ int converge(const ConvergeArgs& a) {
   std::printf("remaining error of n = %d (Richardson, order %s): max %s m (%s of peak), rms %s m\n",
               a.elements.back(), fmt_g(st.order_last).c_str(), fmt_e(st.remaining_max).c_str(),
               fmt_e(st.remaining_max / pk).c_str(), fmt_e(st.remaining_rms).c_str());
-  if (!a.csv.empty()) {
-    try {
-      AtomicFile f(a.csv);
-      std::fputs(csv.c_str(), f.get());
-      f.commit();
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "%s: error: %s\n", cmd, e.what());
-      return io_error;
-    }
-  }
-  return ok;
+  return write_csv(a.csv, csv, cmd) ? ok : io_error;
 }
 
 int estimate(const std::string& path, const std::vector<std::string>& sets) {
@@ -157,6 +221,9 @@ void register_converge_commands(CLI::App& app, int& exit_code) {
   c->add_option("--set", a->sets, "override a scalar key (solver.* replaces the tight default solver)")->take_all();
   c->add_option("--csv", a->csv, "also write the table as CSV");
   c->add_flag("--as-is", a->as_is, "use the case's own solver settings instead of the tight default");
+  c->add_option("--reference", a->reference,
+                "finest (default: errors against the finest level) or spectral (against the independent spectral "
+                "reference, 40 modes unless --set beam.modes; consistent formulation)");
   c->callback([a, &exit_code] { exit_code = converge(*a); });
 
   auto e = std::make_shared<ConvergeArgs>();

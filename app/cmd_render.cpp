@@ -54,6 +54,8 @@ int cmd_render(const RenderArgs& a) {
   int code = ok;
   Model m;
   if (!load(cmd, a.case_path, a.sets, m, code)) return code;
+  if (m.beam.discretisation == Discretisation::spectral)  // the scene draws the FE mesh's nodes and elements
+    return fail(cmd, "beam.discretisation: spectral runs are not drawn (plot and run take them)", bad_input);
   try {
     // Open the writers before the (possibly long) simulation: a missing encoder fails fast.
     TeeSink sink;
@@ -98,6 +100,8 @@ int cmd_sheet(const SheetArgs& a) {
   int code = ok;
   Model m;
   if (!load(cmd, a.case_path, a.sets, m, code)) return code;
+  if (m.beam.discretisation == Discretisation::spectral)  // the scene draws the FE mesh's nodes and elements
+    return fail(cmd, "beam.discretisation: spectral runs are not drawn (plot and run take them)", bad_input);
   try {
     const RunRecord run = record_run(m, 1.0 / a.fps);
     if (!run.ok) return fail(cmd, "numerical failure: " + run.failure + " (no output written)", numerical_failure);
@@ -173,7 +177,7 @@ int cmd_plot(const PlotArgs& a, const std::vector<std::string>& extras) {
     }
     const RunResult r = simulate(m, m.output_interval, [&](const Sample& smp) {
       s.x.push_back(smp.t);
-      s.y.push_back(1e3 * (*smp.q)[m.dofs - 2]);
+      s.y.push_back(1e3 * smp.tip_deflection);
     });
     if (!r.ok) return fail(cmd, m.name + ": numerical failure: " + r.failure + " (no plot written)", numerical_failure);
     series.push_back(std::move(s));

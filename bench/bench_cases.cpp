@@ -46,7 +46,7 @@ int main(int argc, char** argv) {
           const double t0 = slidelink::cpu_ms();
           // Same work as `slidelink run` minus formatting: the tip at every output time.
           r = slidelink::simulate(m, m.output_interval,
-                                  [&](const slidelink::Sample& s) { sink += (*s.q)[m.dofs - 2]; });
+                                  [&](const slidelink::Sample& s) { sink += s.tip_deflection; });
           t.push_back(slidelink::cpu_ms() - t0);
         }
         std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());

@@ -97,11 +97,10 @@ TipTrace trace_with(const Model& m, double interval, Run run) {
   const size_t n = static_cast<size_t>(std::floor(m.duration / interval + 1e-9)) + 1;
   tr.t.reserve(n);
   tr.tip.reserve(n);
-  const int tip = m.dofs - 2;
   const double t0 = cpu_ms();
   tr.result = run([&](const Sample& s) {
     tr.t.push_back(s.t);
-    tr.tip.push_back((*s.q)[tip]);
+    tr.tip.push_back(s.tip_deflection);
   });
   tr.cpu_ms = cpu_ms() - t0;
   return tr;
@@ -124,7 +123,7 @@ Model with_elements(const Model& m, int n) {
 }
 
 MeshStudy mesh_study(const std::function<Model(int)>& model_at, const std::vector<int>& elements,
-                     double interval) {
+                     double interval, const TipTrace* reference) {
   MeshStudy st;
   for (size_t k = 0; k < elements.size(); ++k)
     if (k > 0 && elements[k] <= elements[k - 1])
@@ -151,6 +150,15 @@ MeshStudy mesh_study(const std::function<Model(int)>& model_at, const std::vecto
       const ErrorMetrics d = error_metrics(L[k].trace.tip, L[k + 1].trace.tip);
       L[k].diff_next_max = d.max_abs;
       L[k].diff_next_rms = d.rms;
+    }
+  }
+  for (size_t k = 0; k < K; ++k) {
+    L[k].order_ref_max = L[k].order_ref_rms = kNaN;
+    if (!reference) continue;
+    L[k].vs_reference = error_metrics(L[k].trace.tip, reference->tip);
+    if (k > 0) {
+      L[k].order_ref_max = observed_order(L[k - 1].vs_reference.max_abs, L[k].vs_reference.max_abs, ratio(k - 1));
+      L[k].order_ref_rms = observed_order(L[k - 1].vs_reference.rms, L[k].vs_reference.rms, ratio(k - 1));
     }
   }
   for (size_t k = 0; k < K; ++k) {

@@ -83,6 +83,10 @@ struct MeshLevel {
   // order observed on (previous, this, next) -- or (this, next, after) for the
   // coarsest; NaN where no order is available. [m]
   double richardson_max = 0.0, richardson_rms = 0.0;
+  // With an independent reference (mesh_study's `reference`): the true error
+  // and the order it falls at from the previous level (NaN for the first).
+  ErrorMetrics vs_reference;            // [m]
+  double order_ref_max = 0.0, order_ref_rms = 0.0;
 };
 struct MeshStudy {
   std::vector<MeshLevel> levels;   // increasing n
@@ -96,9 +100,12 @@ struct MeshStudy {
 };
 // model_at(n) builds the model for n elements (solver settings included).
 // Levels must be increasing; refinement ratios need not be 2 (each level uses
-// its own n_{k+1} / n_k).
+// its own n_{k+1} / n_k). `reference`, when given, is an independent solution
+// at the same sample times (the spectral reference): each level's true error
+// and order are measured against it, which a study of the mesh against
+// itself cannot do (it may converge to a wrong answer).
 MeshStudy mesh_study(const std::function<Model(int)>& model_at, const std::vector<int>& elements,
-                     double interval);
+                     double interval, const TipTrace* reference = nullptr);
 
 // Error estimate of one run, for `slidelink run --error-estimate`.
 //  time: the run repeated with the time error reduced --

@@ -47,5 +47,12 @@ check "--help lists the commands" '[ $rc = 0 ] && grep -q run "$tmp/help" && gre
 "$bin" info "$cases/fig05_retract.json" > "$tmp/info"; rc=$?
 check "info prints frequencies and crossings" '[ $rc = 0 ] && grep -q frequencies "$tmp/info" && grep -q "node crossings" "$tmp/info"'
 
+"$bin" run "$cases/fig04_deploy.json" --csv "$tmp/s.csv" --set formulation=consistent --set beam.discretisation=spectral -q; rc=$?
+check "spectral run writes the same CSV header and rows" '[ $rc = 0 ] && head -n1 "$tmp/s.csv" | grep -q "^t,free_length,tip_deflection" && [ $(($(wc -l < "$tmp/s.csv") - 1)) = 801 ]'
+"$bin" run "$cases/fig04_deploy.json" --csv "$tmp/bad.csv" --set beam.discretisation=spectral -q 2>"$tmp/err"; rc=$?
+check "spectral with the paper formulation exits 2 naming the key" '[ $rc = 2 ] && grep -q beam.discretisation "$tmp/err" && [ ! -e "$tmp/bad.csv" ]'
+"$bin" converge "$cases/fig04_deploy.json" --reference bogus --csv "$tmp/bad.csv" 2>"$tmp/err" >/dev/null; rc=$?
+check "converge --reference bogus exits 2" '[ $rc = 2 ] && grep -q -- --reference "$tmp/err" && [ ! -e "$tmp/bad.csv" ]'
+
 echo "$pass passed, $fail failed"
 [ $fail = 0 ]

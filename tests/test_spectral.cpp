@@ -6,6 +6,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <filesystem>
 
 #include "core/convergence.hpp"
 #include "core/spectral/basis.hpp"
@@ -220,5 +221,28 @@ TEST_CASE("the consistent FE model converges to the spectral reference as n grow
         prev = e;
       }
     }
+  }
+}
+
+TEST_CASE("estimate bounds the true error (against the spectral reference) on every paper case, consistent, n = 4") {
+  // `slidelink estimate` sees only the mesh against itself (2n, 4n) and the
+  // run against a tighter one; the reference says what the error really is.
+  for (const auto& entry : std::filesystem::directory_iterator(test::repo_path("cases"))) {
+    if (entry.path().extension() != ".json") continue;
+    const std::string path = entry.path().string();
+    const Model m = load_case(path, {"formulation=consistent"});
+    const ErrorEstimate est = estimate_errors(m);
+    REQUIRE(est.ok);
+    const TipTrace run = tip_trace(m, m.output_interval);
+    const TipTrace ref = tip_trace(
+        load_case(path, with(kSpectral, {"beam.modes=24", "solver.rtol=1e-8", "solver.atol=1e-16"})),
+        m.output_interval);
+    REQUIRE(ref.result.ok);
+    const ErrorMetrics truth = error_metrics(run.tip, ref.tip);
+    const double bound = est.space_max + est.time_max;
+    INFO(m.name << ": estimated " << bound << " m, true " << truth.max_abs << " m (ratio " << bound / truth.max_abs
+                << ")");
+    CHECK(bound >= truth.max_abs);
+    CHECK(bound <= 5.0 * truth.max_abs);
   }
 }
