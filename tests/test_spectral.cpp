@@ -246,3 +246,29 @@ TEST_CASE("estimate bounds the true error (against the spectral reference) on ev
     CHECK(bound <= 5.0 * truth.max_abs);
   }
 }
+
+TEST_CASE("every paper case, consistent: the free segment against the spectral reference at n = 8 and 32 (below 5e-4 of peak at 32, order above 2)") {
+  // bench/reference_study.sh has the whole table (docs/spectral.md). Measured
+  // RMS of peak at n = 8 / 32: fig04 3.7e-3 / 1.4e-4 (order 2.4), fig10 2.1e-5 /
+  // 1.6e-7 (3.5), fig14 1.1e-4 / 4.0e-7 (4.1); lowest order 2.4 (fig04, fig07).
+  for (const auto& entry : std::filesystem::directory_iterator(test::repo_path("cases"))) {
+    if (entry.path().extension() != ".json") continue;
+    const std::string path = entry.path().string();
+    const TipTrace ref =
+        tip_trace(load_case(path, with(kSpectral, {"beam.modes=24", "solver.rtol=1e-8", "solver.atol=1e-16"})), 0.005);
+    REQUIRE(ref.result.ok);
+    double e[2];
+    for (int k = 0; k < 2; ++k) {
+      const Model m = load_case(path, {"formulation=consistent", "beam.elements=" + std::to_string(k ? 32 : 8),
+                                       "solver.rtol=1e-8", "output.interval=0.005"});
+      const TipTrace fe = tip_trace(m, 0.005);
+      REQUIRE(fe.result.ok);
+      const ErrorMetrics d = error_metrics(fe.tip, ref.tip);
+      e[k] = d.rms / d.peak_ref;
+    }
+    const double order = observed_order(e[0], e[1], 4.0);
+    INFO(entry.path().stem().string() << ": RMS " << e[0] << " / " << e[1] << " of peak, order " << order);
+    CHECK(e[1] < 5e-4);
+    CHECK(order > 2.0);
+  }
+}
