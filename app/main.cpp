@@ -18,6 +18,12 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : slidelink::app::bad_input;
+  } catch (const std::bad_alloc&) {  // a size that the loader's limits did not foresee
+    std::fprintf(stderr, "slidelink: error: out of memory (nothing written)\n");
+    return slidelink::app::io_error;
+  } catch (const std::exception& e) {  // never an abort: one line, a documented status
+    std::fprintf(stderr, "slidelink: error: %s (nothing written)\n", e.what());
+    return slidelink::app::io_error;
   }
   return exit_code;
 }

@@ -338,6 +338,11 @@ Model model_from_json(const json& j, const std::string& default_name) {
 
   if (m.output_interval > m.duration)
     throw LoadError("output.interval", "must not exceed duration");
+  // Every row is kept in memory until the run is complete (files are whole or absent).
+  constexpr double kMaxRows = 1e7;
+  if (m.duration / m.output_interval + 1 > kMaxRows)
+    throw LoadError("output.interval", "gives " + Reader::fmt(std::floor(m.duration / m.output_interval) + 1) +
+                                           " rows, more than the limit of 1e7 (raise it or shorten duration)");
   check_slide(m, "joints.slide");
   compile(m);
   if (m.release_length >= m.element_length)
@@ -351,7 +356,7 @@ Model load_case(const std::string& path, const std::vector<std::string>& sets) {
   json j;
   try {
     j = json::parse(in);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number beyond a double
     throw LoadError("", "malformed JSON in " + path + ": " + e.what());
   }
   apply_overrides(j, sets);
