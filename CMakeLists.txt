@@ -12,11 +12,16 @@ option(SLIDELINK_WERROR "Treat warnings as errors" OFF)
 option(SLIDELINK_SANITIZE "Build with ASan + UBSan" OFF)
 option(SLIDELINK_RENDER "Build render/ (needs OSMesa, ImGui, FFmpeg, libpng)" ON)
 option(SLIDELINK_BENCH "Build the benchmark programs in bench/" ON)
+option(SLIDELINK_FUZZ "Build the libFuzzer targets in fuzz/ (clang only; tools/fuzz.sh)" OFF)
 option(SLIDELINK_SUNDIALS "Build sundials/: CVODE baselines cvode_bdf, cvode_adams (needs libsundials-dev)" ON)
 
 add_compile_options(-Wall -Wextra)
 if(SLIDELINK_WERROR)
   add_compile_options(-Werror)
+endif()
+if(SLIDELINK_FUZZ)  # every library instrumented for coverage, the fuzz targets link libFuzzer's main
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
 endif()
 if(SLIDELINK_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
@@ -37,6 +42,10 @@ add_subdirectory(app)
 add_subdirectory(sundials)  # after app: links its integrators into the executable; returns early when SLIDELINK_SUNDIALS is OFF
 if(SLIDELINK_BENCH)
   add_subdirectory(bench)
+endif()
+
+if(SLIDELINK_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 enable_testing()

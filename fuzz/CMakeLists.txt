@@ -1,0 +1,11 @@
+# libFuzzer targets (issue 13): built with clang by tools/fuzz.sh, never by
+# the default g++ build. Each target turns bytes into input of one entry
+# point; anything but a clean answer (a crash, an uncaught exception, a leak,
+# a UBSan report) is a finding.
+foreach(t fuzz_load fuzz_set)
+  add_executable(${t} ${t}.cpp)
+  target_link_libraries(${t} PRIVATE slidelink_core)
+  target_include_directories(${t} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_options(${t} PRIVATE -fsanitize=fuzzer)
+  target_compile_definitions(${t} PRIVATE SLIDELINK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endforeach()
