@@ -74,9 +74,12 @@ class Reader {
     if (v->is_number_float()) {
       const double x = v->get<double>();
       if (x != std::floor(x)) throw LoadError(path(key), "expected an integer, got " + fmt(x));
+      if (std::abs(x) > 1e15) throw LoadError(path(key), "integer out of range, got " + fmt(x));  // before the cast (UB)
       return static_cast<long>(x);
     }
     if (!v->is_number_integer()) throw LoadError(path(key), "expected an integer, got " + type_name(*v));
+    if (v->is_number_unsigned() && v->get<unsigned long>() > 1'000'000'000'000'000ul)
+      throw LoadError(path(key), "integer out of range");
     return v->get<long>();
   }
   std::string string(const std::string& key, std::optional<std::string> def = std::nullopt) {
@@ -171,6 +174,22 @@ void check_slide(const Model& m, const std::string& path) {
       throw LoadError(path, "free length leaves (0, " + Reader::fmt(m.beam.length) +
                                 ") m: it is " + Reader::fmt(L) + " m at t = " + Reader::fmt(t) + " s");
   }
+}
+
+// Input outside what the model assumes is refused here, not found later as a
+// blow-up: linear (small-deflection) beam theory, and a beam whose first
+// bending frequency the integrators can follow in double precision.
+void check_assumptions(const Model& m) {
+  const double L0 = evaluate(m.slide, 0.0).q;
+  if (std::abs(m.initial_tip_deflection) > 0.1 * L0)
+    throw LoadError("initial.tip_deflection", Reader::fmt(m.initial_tip_deflection) +
+                                                  " m is beyond small deflection (more than 10% of the initial "
+                                                  "free length " + Reader::fmt(L0) + " m)");
+  // First cantilever frequency at the initial free length (beta L = 1.8751).
+  const double w1 = 3.51602 * std::sqrt(m.beam.EI / m.beam.mass_per_length) / (L0 * L0);
+  if (!(w1 >= 1e-6 && w1 <= 1e7))
+    throw LoadError("beam.EI", "EI / mass_per_length gives a first bending frequency of " + Reader::fmt(w1) +
+                                   " rad/s at the initial free length, outside [1e-6, 1e7] rad/s");
 }
 
 }  // namespace
@@ -344,6 +363,7 @@ Model model_from_json(const json& j, const std::string& default_name) {
     throw LoadError("output.interval", "gives " + Reader::fmt(std::floor(m.duration / m.output_interval) + 1) +
                                            " rows, more than the limit of 1e7 (raise it or shorten duration)");
   check_slide(m, "joints.slide");
+  check_assumptions(m);
   compile(m);
   if (m.release_length >= m.element_length)
     throw LoadError("solver.release_length", "must be below the element length");

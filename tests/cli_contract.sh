@@ -32,6 +32,9 @@ expect2 "negative length" "$(echo "$base" | sed 's/"length": 3.6/"length": -3.6/
 expect2 "zero elements" "$(echo "$base" | sed 's/"elements": 4/"elements": 0/')" "beam.elements"
 expect2 "a number beyond a double" "$(echo "$base" | sed 's/"EI": 756.65/"EI": 1e999/')" "malformed JSON"
 expect2 "output rows beyond the limit" "$(echo "$base" | sed 's/"interval": 0.005/"interval": 1e-9/')" "output.interval"
+expect2 "an integer beyond range" "$(echo "$base" | sed 's/"elements": 4/"elements": 1e308/')" "beam.elements"
+expect2 "tip deflection beyond small deflection" "$(echo "$base" | sed 's/"tip_deflection": -0.005/"tip_deflection": 0.5/')" "initial.tip_deflection"
+expect2 "a beam too stiff to integrate" "$(echo "$base" | sed 's/"EI": 756.65/"EI": 1e308/')" "beam.EI"
 expect2 "free length leaves (0, L_t)" "$(echo "$base" | sed 's/"rate": 0.3/"rate": 0.5/')" "joints.slide"
 
 "$bin" run "$tmp/missing.json" --csv "$tmp/bad.csv" -q 2>/dev/null; rc=$?
