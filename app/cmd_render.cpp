@@ -1,4 +1,7 @@
-// render, plot, contact-sheet: pictures of runs (render/ library).
+// render, plot, contact-sheet: pictures of runs (render/ library). Built as
+// the module libslidelink_draw.so, which the executable opens only when one of
+// these commands runs (app/cmd_draw.cpp): OSMesa, LLVM and libav* stay out of
+// every other command's process (issue 13).
 #include <unistd.h>
 
 #include <cmath>
@@ -8,6 +11,7 @@
 #include <vector>
 
 #include "app/commands.hpp"
+#include "app/draw_args.hpp"
 #include "core/load.hpp"
 #include "core/simulate.hpp"
 #include "render/animation.hpp"
@@ -34,13 +38,6 @@ int fail(const char* cmd, const std::string& msg, int code) {
   return code;
 }
 
-struct RenderArgs {
-  std::string case_path, mp4, png_dir, size = "1280x720", preset = "superfast";
-  std::vector<std::string> sets;
-  int fps = 30, crf = 20;
-  double magnify = 0.0;
-  bool no_overlay = false, no_trace = false, quiet = false;
-};
 
 int cmd_render(const RenderArgs& a) {
   const char* cmd = "slidelink render";
@@ -81,12 +78,6 @@ int cmd_render(const RenderArgs& a) {
   return ok;
 }
 
-struct SheetArgs {
-  std::string case_path, png, tile = "400x225";
-  std::vector<std::string> sets;
-  int frames = 12, columns = 4, fps = 30;
-  double magnify = 0.0;
-};
 
 int cmd_sheet(const SheetArgs& a) {
   const char* cmd = "slidelink contact-sheet";
@@ -112,9 +103,6 @@ int cmd_sheet(const SheetArgs& a) {
   return ok;
 }
 
-struct PlotArgs {
-  std::string png, size = "1000x620", title;
-};
 
 // One series: a case file with its own overrides and optional label.
 struct SeriesSpec {
@@ -195,43 +183,11 @@ int cmd_plot(const PlotArgs& a, const std::vector<std::string>& extras) {
 
 }  // namespace
 
-void register_render_commands(CLI::App& app, int& exit_code) {
-  auto r = std::make_shared<RenderArgs>();
-  CLI::App* rc = app.add_subcommand("render", "render a case's animation to MP4 and/or PNG frames (headless)");
-  rc->add_option("case", r->case_path, "case file (JSON)")->required();
-  rc->add_option("--mp4", r->mp4, "H.264 MP4 output file");
-  rc->add_option("--png-dir", r->png_dir, "directory for PNG frames frame_000000.png ...");
-  rc->add_option("--fps", r->fps, "frames per second (frame spacing 1/fps of simulated time)")->capture_default_str();
-  rc->add_option("--size", r->size, "frame size WxH")->capture_default_str();
-  rc->add_option("--magnify", r->magnify, "deflection magnification (default: automatic)");
-  rc->add_flag("--no-overlay", r->no_overlay, "scene only, no text panel");
-  rc->add_flag("--no-trace", r->no_trace, "no tip path");
-  rc->add_option("--preset", r->preset, "x264 preset")->capture_default_str();
-  rc->add_option("--crf", r->crf, "x264 quality, 0-51 (lower is better)")->capture_default_str()->check(CLI::Range(0, 51));
-  rc->add_option("--set", r->sets, "override a scalar key: --set beam.elements=16");
-  rc->add_flag("-q,--quiet", r->quiet, "no progress or summary on stderr");
-  rc->callback([r, &exit_code] { exit_code = cmd_render(*r); });
-
-  auto s = std::make_shared<SheetArgs>();
-  CLI::App* sc = app.add_subcommand("contact-sheet", "a grid of frames of one run in one PNG");
-  sc->add_option("case", s->case_path, "case file (JSON)")->required();
-  sc->add_option("--png", s->png, "output PNG")->required();
-  sc->add_option("--frames", s->frames, "number of tiles")->capture_default_str();
-  sc->add_option("--columns", s->columns, "tiles per row")->capture_default_str();
-  sc->add_option("--tile", s->tile, "tile size WxH")->capture_default_str();
-  sc->add_option("--magnify", s->magnify, "deflection magnification (default: automatic)");
-  sc->add_option("--set", s->sets, "override a scalar key");
-  sc->callback([s, &exit_code] { exit_code = cmd_sheet(*s); });
-
-  auto p = std::make_shared<PlotArgs>();
-  CLI::App* pc = app.add_subcommand(
-      "plot", "tip deflection [mm] against time for one or more cases, as PNG.\n"
-              "Series: CASE [--set K=V]... [--label TEXT] ...; a --set before the first CASE applies to all.");
-  pc->add_option("--png", p->png, "output PNG")->required();
-  pc->add_option("--size", p->size, "image size WxH")->capture_default_str();
-  pc->add_option("--title", p->title, "title (default: the first case's description)");
-  pc->allow_extras();  // the series list, parsed in order by parse_series
-  pc->callback([p, pc, &exit_code] { exit_code = cmd_plot(*p, pc->remaining()); });
+// The module's entry points, looked up by name from app/cmd_draw.cpp.
+extern "C" int slidelink_draw_render(const RenderArgs* a) { return cmd_render(*a); }
+extern "C" int slidelink_draw_sheet(const SheetArgs* a) { return cmd_sheet(*a); }
+extern "C" int slidelink_draw_plot(const PlotArgs* a, const std::vector<std::string>* extras) {
+  return cmd_plot(*a, *extras);
 }
 
 }  // namespace slidelink::app

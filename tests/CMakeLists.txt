@@ -17,6 +17,9 @@ endif()
 
 add_test(NAME cli_contract
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_contract.sh $<TARGET_FILE:slidelink> ${PROJECT_SOURCE_DIR}/cases)
+# plot opens the render stack, whose libraries leak at exit under LeakSanitizer.
+set_tests_properties(cli_contract PROPERTIES
+  ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/render/lsan.supp:print_suppressions=0")
 
 if(SLIDELINK_RENDER AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt)
   add_subdirectory(render)

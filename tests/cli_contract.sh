@@ -59,5 +59,16 @@ check "spectral with the paper formulation exits 2 naming the key" '[ $rc = 2 ] 
 "$bin" converge "$cases/fig04_deploy.json" --reference bogus --csv "$tmp/bad.csv" 2>"$tmp/err" >/dev/null; rc=$?
 check "converge --reference bogus exits 2" '[ $rc = 2 ] && grep -q -- --reference "$tmp/err" && [ ! -e "$tmp/bad.csv" ]'
 
+# The render stack is opened only by the drawing commands (issue 13).
+heavy='OSMesa|LLVM|avcodec|avformat|swscale|x264'
+LD_DEBUG=files "$bin" run "$cases/fig04_deploy.json" --csv "$tmp/l.csv" -q 2> "$tmp/libs"; rc=$?
+check "a CSV run maps none of OSMesa, LLVM, libav*, x264" '[ $rc = 0 ] && grep -q "calling init" "$tmp/libs" && ! grep "calling init" "$tmp/libs" | grep -qE "$heavy"'
+LD_DEBUG=files "$bin" --help > /dev/null 2> "$tmp/libs"; rc=$?
+check "--help maps none of them" '[ $rc = 0 ] && ! grep "calling init" "$tmp/libs" | grep -qE "$heavy"'
+if "$bin" --help | grep -q contact-sheet; then
+  LD_DEBUG=files "$bin" plot "$cases/fig04_deploy.json" --png "$tmp/p.png" 2> "$tmp/libs"; rc=$?
+  check "plot opens the render module and writes its PNG" '[ $rc = 0 ] && [ -s "$tmp/p.png" ] && grep "calling init" "$tmp/libs" | grep -q slidelink_draw'
+fi
+
 echo "$pass passed, $fail failed"
 [ $fail = 0 ]

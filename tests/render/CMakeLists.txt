@@ -2,7 +2,7 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TEST_LIBAV REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil)
 add_executable(test_render main.cpp helpers.cpp test_scene.cpp test_writers.cpp test_plot.cpp)
-target_link_libraries(test_render PRIVATE slidelink_render doctest::doctest PkgConfig::TEST_LIBAV)
+target_link_libraries(test_render PRIVATE slidelink_render slidelink_core doctest::doctest PkgConfig::TEST_LIBAV)
 # One ctest entry per suite so ctest -j spreads them.
 foreach(suite scene overlay writers mp4 plot)
   add_test(NAME render.${suite} COMMAND test_render --test-suite=${suite})

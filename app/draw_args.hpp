@@ -1,0 +1,30 @@
+#pragma once
+// Arguments of the drawing commands, shared by their command-line parsing in
+// the executable (app/cmd_draw.cpp) and their implementation in the module
+// (app/cmd_render.cpp).
+
+#include <string>
+#include <vector>
+
+namespace slidelink::app {
+
+struct RenderArgs {
+  std::string case_path, mp4, png_dir, size = "1280x720", preset = "superfast";
+  std::vector<std::string> sets;
+  int fps = 30, crf = 20;
+  double magnify = 0.0;
+  bool no_overlay = false, no_trace = false, quiet = false;
+};
+
+struct SheetArgs {
+  std::string case_path, png, tile = "400x225";
+  std::vector<std::string> sets;
+  int frames = 12, columns = 4, fps = 30;
+  double magnify = 0.0;
+};
+
+struct PlotArgs {
+  std::string png, size = "1000x620", title;
+};
+
+}  // namespace slidelink::app
