@@ -2,11 +2,13 @@
 #include <cstdio>
 
 #include "app/commands.hpp"
+#include "core/atomic_file.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"slidelink: finite element simulation of a flexible link sliding through a "
                "prismatic joint on a planar arm (Al-Bedoor & Khulief 1997)"};
   app.require_subcommand(1);
+  slidelink::remove_temporaries_on_signal();
   int exit_code = slidelink::app::ok;
   slidelink::app::register_converge_commands(app, exit_code);  // first: also registers the CVODE integrators
   slidelink::app::register_core_commands(app, exit_code);

@@ -5,11 +5,50 @@
 #include <cstring>
 #include <filesystem>
 #include <stdexcept>
+#include <csignal>
 #include <unistd.h>
 
 namespace slidelink {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+// The live temporaries, where a signal handler can reach them without
+// allocating or locking: fixed slots, each free (0), being filled (1) or live (2).
+struct Slot {
+  std::atomic<int> state{0};
+  char path[1024];
+};
+Slot g_slots[64];
+
+Slot* claim(const std::string& path) {
+  if (path.size() >= sizeof(Slot::path)) return nullptr;  // too long to track: removed only by the destructor
+  for (Slot& s : g_slots) {
+    int expected = 0;
+    if (s.state.compare_exchange_strong(expected, 1)) {
+      std::memcpy(s.path, path.c_str(), path.size() + 1);
+      s.state.store(2);
+      return &s;
+    }
+  }
+  return nullptr;
+}
+
+extern "C" void on_signal(int sig) {
+  for (Slot& s : g_slots)
+    if (s.state.load() == 2) ::unlink(s.path);
+  ::_exit(128 + sig);
+}
+
+}  // namespace
+
+void remove_temporaries_on_signal() {
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) ::sigaction(sig, &sa, nullptr);
+}
 
 AtomicPath::AtomicPath(std::string final_path, const std::string& suffix) : final_(std::move(final_path)) {
   static std::atomic<unsigned> counter{0};  // several temporaries per process
@@ -23,16 +62,24 @@ AtomicPath::AtomicPath(std::string final_path, const std::string& suffix) : fina
   name.append(p.filename().string()).append(".part").append(std::to_string(::getpid()));
   name.append("_").append(std::to_string(counter++)).append(suffix);
   temp_ = (p.parent_path() / name).string();
+  slot_ = claim(temp_);
 }
 
 AtomicPath::~AtomicPath() {
   if (!committed_) std::remove(temp_.c_str());
+  release();
+}
+
+void AtomicPath::release() {
+  if (slot_) static_cast<Slot*>(slot_)->state.store(0);
+  slot_ = nullptr;
 }
 
 void AtomicPath::commit() {
   if (std::rename(temp_.c_str(), final_.c_str()) != 0)
     throw std::runtime_error("cannot rename " + temp_ + " to " + final_ + ": " + std::strerror(errno));
   committed_ = true;
+  release();
 }
 
 AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {

@@ -22,8 +22,11 @@ class AtomicPath {
   void commit();  // rename temp -> final; throws std::runtime_error
 
  private:
+  void release();  // stops tracking the temporary for the signal handler
+
   std::string final_, temp_;
   bool committed_ = false;
+  void* slot_ = nullptr;  // where remove_temporaries_on_signal() finds the temporary
 };
 
 // An AtomicPath opened as a stdio stream.
@@ -42,5 +45,11 @@ class AtomicFile {
   AtomicPath path_;
   std::FILE* f_ = nullptr;
 };
+
+// SIGINT, SIGTERM and SIGHUP end the process with 128 + the signal's number
+// after removing every temporary an AtomicPath holds, so an interrupted run,
+// render or sweep leaves no half-written file and earlier outputs untouched.
+// Called once by the executable at start-up.
+void remove_temporaries_on_signal();
 
 }  // namespace slidelink

@@ -70,5 +70,19 @@ if "$bin" --help | grep -q contact-sheet; then
   check "plot opens the render module and writes its PNG" '[ $rc = 0 ] && [ -s "$tmp/p.png" ] && grep "calling init" "$tmp/libs" | grep -q slidelink_draw'
 fi
 
+# Interrupted work leaves nothing half-written and earlier outputs untouched (issue 13).
+echo earlier > "$tmp/keep.csv"
+"$bin" run "$cases/fig04_deploy.json" --set formulation=consistent --set beam.elements=256 --set solver.rtol=1e-10 \
+  --csv "$tmp/keep.csv" -q & pid=$!
+sleep 0.3; kill -INT $pid; wait $pid; rc=$?
+check "SIGINT during a run exits 130, the earlier CSV untouched (got $rc)" '[ $rc = 130 ] && [ "$(cat "$tmp/keep.csv")" = earlier ] && [ -z "$(ls -A "$tmp" | grep part)" ]'
+if "$bin" --help | grep -q contact-sheet; then
+  echo earlier > "$tmp/keep.mp4"
+  "$bin" render "$cases/fig07_deploy_rotate.json" --mp4 "$tmp/keep.mp4" --fps 240 -q & pid=$!
+  for _ in $(seq 100); do ls -A "$tmp" | grep -q 'keep.mp4.part' && break; sleep 0.1; done
+  kill -TERM $pid; wait $pid; rc=$?
+  check "SIGTERM during a render exits 143, removes its temporary, the earlier MP4 untouched (got $rc)" '[ $rc = 143 ] && [ "$(cat "$tmp/keep.mp4")" = earlier ] && [ -z "$(ls -A "$tmp" | grep part)" ]'
+fi
+
 echo "$pass passed, $fail failed"
 [ $fail = 0 ]
