@@ -38,6 +38,17 @@ int fail(const char* cmd, const std::string& msg, int code) {
   return code;
 }
 
+// Every frame's state is kept until the run is drawn: the count is checked
+// before anything is allocated.
+bool frames_fit(const char* cmd, const Model& m, int fps, int& code) {
+  const double frames = std::floor(m.duration * fps) + 1;
+  if (frames <= 1e6) return true;
+  code = fail(cmd, "duration: " + std::to_string(m.duration) + " s at " + std::to_string(fps) + " fps gives " +
+                       std::to_string(static_cast<long long>(frames)) + " frames, more than the limit of 1e6",
+              bad_input);
+  return false;
+}
+
 
 int cmd_render(const RenderArgs& a) {
   const char* cmd = "slidelink render";
@@ -53,6 +64,7 @@ int cmd_render(const RenderArgs& a) {
   if (!load(cmd, a.case_path, a.sets, m, code)) return code;
   if (m.beam.discretisation == Discretisation::spectral)  // the scene draws the FE mesh's nodes and elements
     return fail(cmd, "beam.discretisation: spectral runs are not drawn (plot and run take them)", bad_input);
+  if (!frames_fit(cmd, m, a.fps, code)) return code;
   try {
     // Open the writers before the (possibly long) simulation: a missing encoder fails fast.
     TeeSink sink;
@@ -93,6 +105,7 @@ int cmd_sheet(const SheetArgs& a) {
   if (!load(cmd, a.case_path, a.sets, m, code)) return code;
   if (m.beam.discretisation == Discretisation::spectral)  // the scene draws the FE mesh's nodes and elements
     return fail(cmd, "beam.discretisation: spectral runs are not drawn (plot and run take them)", bad_input);
+  if (!frames_fit(cmd, m, a.fps, code)) return code;
   try {
     const RunRecord run = record_run(m, 1.0 / a.fps);
     if (!run.ok) return fail(cmd, "numerical failure: " + run.failure + " (no output written)", numerical_failure);

@@ -77,6 +77,8 @@ echo earlier > "$tmp/keep.csv"
 sleep 0.3; kill -INT $pid; wait $pid; rc=$?
 check "SIGINT during a run exits 130, the earlier CSV untouched (got $rc)" '[ $rc = 130 ] && [ "$(cat "$tmp/keep.csv")" = earlier ] && [ -z "$(ls -A "$tmp" | grep part)" ]'
 if "$bin" --help | grep -q contact-sheet; then
+  "$bin" render "$cases/stress/free_vibration_1000s.json" --set duration=10000 --fps 240 --mp4 "$tmp/big.mp4" -q 2>"$tmp/err"; rc=$?
+  check "a render of more than 1e6 frames is refused at once naming duration" '[ $rc = 2 ] && grep -q duration "$tmp/err" && [ ! -e "$tmp/big.mp4" ]'
   echo earlier > "$tmp/keep.mp4"
   "$bin" render "$cases/fig07_deploy_rotate.json" --mp4 "$tmp/keep.mp4" --fps 240 -q & pid=$!
   for _ in $(seq 100); do ls -A "$tmp" | grep -q 'keep.mp4.part' && break; sleep 0.1; done
