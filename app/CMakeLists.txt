@@ -1,5 +1,5 @@
 find_package(CLI11 REQUIRED)
-add_executable(slidelink main.cpp cmd_core.cpp)
+add_executable(slidelink main.cpp cli.cpp cmd_core.cpp)
 target_sources(slidelink PRIVATE cmd_converge.cpp)  # converge, estimate (issue 4)
 target_include_directories(slidelink PRIVATE ${PROJECT_SOURCE_DIR})
 # All of core, exported: the render module (below) resolves its core calls

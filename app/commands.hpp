@@ -27,6 +27,9 @@ inline bool load(const char* cmd, const std::string& path, const std::vector<std
   }
 }
 
+// The whole command line: parses argv, runs the command, returns its exit status.
+int run_cli(int argc, char** argv);
+
 void register_core_commands(CLI::App& app, int& exit_code);    // run, info
 void register_render_commands(CLI::App& app, int& exit_code);  // render, plot, contact-sheet
 void register_converge_commands(CLI::App& app, int& exit_code);  // converge, estimate; + cvode_* integrators when built

@@ -1,31 +1,8 @@
 // slidelink: a flexible beam sliding through a moving prismatic hub.
-#include <cstdio>
-
 #include "app/commands.hpp"
 #include "core/atomic_file.hpp"
 
 int main(int argc, char** argv) {
-  CLI::App app{"slidelink: finite element simulation of a flexible link sliding through a "
-               "prismatic joint on a planar arm (Al-Bedoor & Khulief 1997)"};
-  app.require_subcommand(1);
   slidelink::remove_temporaries_on_signal();
-  int exit_code = slidelink::app::ok;
-  slidelink::app::register_converge_commands(app, exit_code);  // first: also registers the CVODE integrators
-  slidelink::app::register_core_commands(app, exit_code);
-#ifdef SLIDELINK_HAVE_RENDER
-  slidelink::app::register_render_commands(app, exit_code);
-#endif
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : slidelink::app::bad_input;
-  } catch (const std::bad_alloc&) {  // a size that the loader's limits did not foresee
-    std::fprintf(stderr, "slidelink: error: out of memory (nothing written)\n");
-    return slidelink::app::io_error;
-  } catch (const std::exception& e) {  // never an abort: one line, a documented status
-    std::fprintf(stderr, "slidelink: error: %s (nothing written)\n", e.what());
-    return slidelink::app::io_error;
-  }
-  return exit_code;
+  return slidelink::app::run_cli(argc, argv);
 }

@@ -9,3 +9,12 @@ foreach(t fuzz_load fuzz_set)
   target_link_options(${t} PRIVATE -fsanitize=fuzzer)
   target_compile_definitions(${t} PRIVATE SLIDELINK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
+
+# The command line: the app's sources without render (fuzz builds have none).
+find_package(CLI11 REQUIRED)
+add_executable(fuzz_cli fuzz_cli.cpp ${PROJECT_SOURCE_DIR}/app/cli.cpp ${PROJECT_SOURCE_DIR}/app/cmd_core.cpp
+               ${PROJECT_SOURCE_DIR}/app/cmd_converge.cpp)
+target_link_libraries(fuzz_cli PRIVATE slidelink_core CLI11::CLI11)
+target_include_directories(fuzz_cli PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_options(fuzz_cli PRIVATE -fsanitize=fuzzer)
+target_compile_definitions(fuzz_cli PRIVATE SLIDELINK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

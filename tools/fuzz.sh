@@ -1,21 +1,22 @@
 #!/usr/bin/env bash
-# Runs one libFuzzer target for SECONDS (default 60):
-#   tools/fuzz.sh fuzz_load|fuzz_set [SECONDS]
-# Builds it with clang (ASan + UBSan + libFuzzer) in build-fuzz/, installing
-# clang and libclang-rt-14-dev when missing. The corpus grows in
-# out/fuzz/TARGET (seeded from fuzz/seeds/ and, for fuzz_load, cases/);
-# a finding is written as out/fuzz/TARGET-crash-* and the script exits 1.
+# Runs libFuzzer targets for SECONDS (default 60):
+#   tools/fuzz.sh fuzz_load|fuzz_set|fuzz_cli|all [SECONDS]
+# `all` builds the three and runs them side by side (what CI does). Builds
+# with clang (ASan + UBSan + libFuzzer) in build-fuzz/, installing clang and
+# libclang-rt-14-dev when missing. Each corpus grows in out/fuzz/TARGET
+# (seeded from fuzz/seeds/, and cases/ for fuzz_load); a finding is written
+# as out/fuzz/TARGET-crash-* (or -leak-, -timeout-) and the script exits 1.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-target=${1:?usage: tools/fuzz.sh fuzz_load|fuzz_set [SECONDS]}
+target=${1:?usage: tools/fuzz.sh fuzz_load|fuzz_set|fuzz_cli|all [SECONDS]}
 seconds=${2:-60}
 case $target in
-  fuzz_load) seeds=(fuzz/seeds/load cases cases/stress); dict=fuzz/dict/case.dict ;;
-  fuzz_set) seeds=(fuzz/seeds/set); dict=fuzz/dict/set.dict ;;
-  *) echo "tools/fuzz.sh: unknown target $target (fuzz_load, fuzz_set)" >&2; exit 2 ;;
+  fuzz_load|fuzz_set|fuzz_cli) targets=("$target") ;;
+  all) targets=(fuzz_load fuzz_set fuzz_cli) ;;
+  *) echo "tools/fuzz.sh: unknown target $target (fuzz_load, fuzz_set, fuzz_cli, all)" >&2; exit 2 ;;
 esac
 missing=()
-for p in clang libclang-rt-14-dev cmake ninja-build libeigen3-dev nlohmann-json3-dev doctest-dev; do
+for p in clang libclang-rt-14-dev cmake ninja-build libeigen3-dev nlohmann-json3-dev doctest-dev libcli11-dev; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 if [ ${#missing[@]} -gt 0 ]; then
@@ -25,10 +26,33 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DSLIDELINK_FUZZ=ON -DSLIDELINK_RENDER=OFF \
   -DSLIDELINK_BENCH=OFF -DSLIDELINK_SUNDIALS=OFF -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_FLAGS="-O1 -g1" >/dev/null
-cmake --build build-fuzz --target "$target" >/dev/null
-corpus=out/fuzz/$target
-mkdir -p "$corpus"
-# Leaks are findings too; a run that takes over 10 s on one input is one.
-ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  "build-fuzz/fuzz/$target" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -dict="$dict" \
-  -artifact_prefix="out/fuzz/$target-" -print_final_stats=1 "$corpus" "${seeds[@]}"
+cmake --build build-fuzz --target "${targets[@]}" >/dev/null
+
+fuzz() {  # one target; absolute paths, since fuzz_cli runs its commands in a scratch directory
+  local t=$1 dict seeds
+  case $t in
+    fuzz_load) seeds=(fuzz/seeds/load cases cases/stress); dict=fuzz/dict/case.dict ;;
+    fuzz_set) seeds=(fuzz/seeds/set); dict=fuzz/dict/set.dict ;;
+    fuzz_cli) seeds=(fuzz/seeds/cli); dict=fuzz/dict/cli.dict ;;
+  esac
+  mkdir -p "out/fuzz/$t"
+  for i in "${!seeds[@]}"; do seeds[$i]=$PWD/${seeds[$i]}; done
+  # Leaks are findings too; an input that takes over 10 s is one.
+  ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    "build-fuzz/fuzz/$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -dict="$PWD/$dict" \
+    -artifact_prefix="$PWD/out/fuzz/$t-" -print_final_stats=1 "$PWD/out/fuzz/$t" "${seeds[@]}" \
+    > "out/fuzz/$t.log" 2>&1
+}
+pids=()
+for t in "${targets[@]}"; do fuzz "$t" & pids+=($!); done
+status=0
+for i in "${!targets[@]}"; do
+  t=${targets[$i]}
+  if wait "${pids[$i]}"; then
+    echo "fuzz: $t: $(grep -o 'Done [0-9]* runs in [0-9]* second(s)' "out/fuzz/$t.log"), no findings"
+  else
+    status=1
+    echo "fuzz: $t FAILED (out/fuzz/$t.log):"; grep -E 'ERROR|SUMMARY|artifact' "out/fuzz/$t.log" | head -20
+  fi
+done
+exit $status
