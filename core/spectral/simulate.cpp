@@ -107,29 +107,10 @@ class Stepper {
   }
 
   void accept() {
-    t0_ = t;
-    a0_ = a;
-    v0_ = v;
     t += h_;
     a = a1_;
     v = v1_;
     acc = X_.col(s_ - 1);
-  }
-
-  // Collocation polynomial of the last accepted step through (0, y0), (c_i, Y_i).
-  void interpolate(double ts, Eigen::VectorXd& ai, Eigen::VectorXd& vi) const {
-    const double tau = h_ > 0 ? (ts - t0_) / h_ : 1.0;
-    double l0 = 1.0;
-    for (int k = 0; k < s_; ++k) l0 *= (tau - tab_.c[k]) / (0.0 - tab_.c[k]);
-    ai = l0 * a0_;
-    vi = l0 * v0_;
-    for (int j = 0; j < s_; ++j) {
-      double lj = tau / tab_.c[j];
-      for (int k = 0; k < s_; ++k)
-        if (k != j) lj *= (tau - tab_.c[k]) / (tab_.c[j] - tab_.c[k]);
-      ai.noalias() += lj * Q_.col(j);
-      vi.noalias() += lj * V_.col(j);
-    }
   }
 
  private:
@@ -208,8 +189,7 @@ class Stepper {
   Eigen::PartialPivLU<Eigen::MatrixXd> lu_real_;
   std::vector<Eigen::PartialPivLU<Eigen::MatrixXcd>> lu_;
   Eigen::VectorXd e1_, e2_, y_, a1_, v1_;       // P scratch
-  Eigen::VectorXd a0_, v0_;                     // P: start of the last accepted step
-  double t0_ = 0.0, h_ = 0.0;                   // last accepted step [s]
+  double h_ = 0.0;                              // last attempted step [s]
   double h_factored_ = -1.0;                    // h of the current block LUs [s]
   int last_sweeps_ = 0;                         // sweeps of the last attempt
 };
@@ -233,7 +213,6 @@ RunResult simulate(const Model& m, double interval, const Observer& observe) {
   const double T = m.duration;
   const long n_samples = static_cast<long>(std::floor(T / interval + 1e-9)) + 1;
   long next = 0;
-  Eigen::VectorXd as = st.a, vs = st.v;  // sample buffers
   auto emit = [&](double t, const Eigen::VectorXd& a, const Eigen::VectorXd& ad) {
     const Kinematics k = arm_kinematics(m, t);
     Sample smp{t, &k, nullptr, nullptr, nullptr};
@@ -299,14 +278,7 @@ RunResult simulate(const Model& m, double interval, const Observer& observe) {
       while (next < n_samples) {
         const double ts = std::min(T, next * interval);
         if (ts > st.t * (1.0 + 1e-14) + 1e-14) break;
-        if (observe) {
-          if (ts >= st.t) {
-            emit(ts, st.a, st.v);
-          } else {
-            st.interpolate(ts, as, vs);
-            emit(ts, as, vs);
-          }
-        }
+        if (observe) emit(ts, st.a, st.v);  // steps land on the sample times
         ++next;
       }
     }
