@@ -131,14 +131,14 @@ int converge(const ConvergeArgs& a) {
   }
   const bool spectral = a.reference == "spectral";
   // Validate every level before the first run (bad input exits 2 at once).
-  Model first, ref_model;
+  std::optional<Model> first, ref_model;
   try {
-    if (spectral) ref_model = load_case(a.case_path, spectral_reference_sets(a.sets));
+    if (spectral) ref_model.emplace(load_case(a.case_path, spectral_reference_sets(a.sets)));
     for (int n : a.elements) {
       auto s = base;
       s.push_back("beam.elements=" + std::to_string(n));
       const Model m = load_case(a.case_path, s);
-      if (n == a.elements.front()) first = m;
+      if (n == a.elements.front()) first.emplace(m);
     }
   } catch (const LoadError& e) {
     std::fprintf(stderr, "%s: error: %s\n", cmd, e.what());
@@ -151,21 +151,21 @@ int converge(const ConvergeArgs& a) {
   };
   TipTrace ref;
   if (spectral) {
-    ref = tip_trace(ref_model, first.output_interval);
+    ref = tip_trace(*ref_model, first->output_interval);
     if (!ref.result.ok) {
       std::fprintf(stderr, "%s: spectral reference: %s (no CSV written)\n", cmd, ref.result.failure.c_str());
       return numerical_failure;
     }
   }
-  const MeshStudy st = mesh_study(model_at, a.elements, first.output_interval, spectral ? &ref : nullptr);
+  const MeshStudy st = mesh_study(model_at, a.elements, first->output_interval, spectral ? &ref : nullptr);
   if (!st.ok) {
     std::fprintf(stderr, "%s: %s (no CSV written)\n", cmd, st.failure.c_str());
     return numerical_failure;
   }
-  if (spectral) return report_against_reference(a, first, ref_model, ref, st);
+  if (spectral) return report_against_reference(a, *first, *ref_model, ref, st);
   const double pk = st.peak > 0 ? st.peak : 1.0;
   std::printf("%s: mesh convergence of the tip deflection (%s, %s, %s); reference n = %d, peak %.6g m\n",
-              first.name.c_str(), to_string(first.formulation), to_string(first.solver.method),
+              first->name.c_str(), to_string(first->formulation), to_string(first->solver.method),
               tight ? "tight: dt 2.5e-5 s" : "solver as set", a.elements.back(), st.peak);
   std::printf("%6s %11s %10s %11s %8s %8s %11s %9s %9s\n", "n", "max_err[m]", "max/peak", "rms_err[m]",
               "p_max", "p_rms", "richardson", "rich/true", "cpu_ms");
@@ -197,9 +197,10 @@ int converge(const ConvergeArgs& a) {
 }
 
 int estimate(const std::string& path, const std::vector<std::string>& sets) {
-  Model m;
   int code = ok;
-  if (!load("slidelink estimate", path, sets, m, code)) return code;
+  const std::optional<Model> loaded = load("slidelink estimate", path, sets, code);
+  if (!loaded) return code;
+  const Model& m = *loaded;
   const ErrorEstimate e = estimate_errors(m);
   std::printf("%s (%s, %s, n=%d)\n%s", m.name.c_str(), to_string(m.formulation), to_string(m.solver.method),
               m.beam.elements, describe(e).c_str());

@@ -24,9 +24,10 @@ struct RunArgs {
 };
 
 int run(const RunArgs& a) {
-  Model m;
   int code = ok;
-  if (!load("slidelink run", a.case_path, a.sets, m, code)) return code;
+  const std::optional<Model> loaded = load("slidelink run", a.case_path, a.sets, code);
+  if (!loaded) return code;
+  const Model& m = *loaded;
   const std::string out = a.csv.empty() ? "out/" + m.name + ".csv" : a.csv;
   CsvTrace trace(m);
   const auto t0 = std::chrono::steady_clock::now();
@@ -72,9 +73,10 @@ int run(const RunArgs& a) {
 }
 
 int info(const std::string& path, const std::vector<std::string>& sets) {
-  Model m;
   int code = ok;
-  if (!load("slidelink info", path, sets, m, code)) return code;
+  const std::optional<Model> loaded = load("slidelink info", path, sets, code);
+  if (!loaded) return code;
+  const Model& m = *loaded;
   const JointValue slide0 = evaluate(m.slide, 0.0);
   const double L0 = slide0.q;
   const MeshStatus s = mesh_status(m, L0, slide0.qd);
@@ -90,9 +92,9 @@ int info(const std::string& path, const std::vector<std::string>& sets) {
                 "Radau IIA with %d stages (the mesh below is not used)\n",
                 m.beam.modes, m.solver.stages);
   std::printf("mesh         %d elements of %g m, %d nodes, %d DOFs; release length %g m\n",
-              m.beam.elements, m.element_length, m.nodes, m.dofs, m.release_length);
+              m.beam.elements, m.element_length, m.nodes, m.dofs, m.solver.release_length);
   std::printf("transition   %s element; quasi-static below %g m of free length (%g m while deploying)\n",
-              to_string(m.beam.transition), m.quasi_static_length, m.quasi_static_deploy_length);
+              to_string(m.beam.transition), m.solver.quasi_static_length, m.solver.quasi_static_deploy_length);
   std::printf("hub          L_h %g m; shoulder %g m\n", m.hub.length, m.arm.shoulder_length);
   std::printf("t = 0        free length %g m, %d active DOFs\n", L0, s.active_dofs);
   std::printf("node status at t = 0 (x1 - L_h per node):\n");

@@ -60,8 +60,9 @@ int cmd_render(const RenderArgs& a) {
   if (a.magnify < 0.0 || !std::isfinite(a.magnify)) return fail(cmd, "--magnify must be positive", bad_input);
   if (a.mp4.empty() && a.png_dir.empty()) return fail(cmd, "give --mp4 FILE and/or --png-dir DIR", bad_input);
   int code = ok;
-  Model m;
-  if (!load(cmd, a.case_path, a.sets, m, code)) return code;
+  const std::optional<Model> loaded = load(cmd, a.case_path, a.sets, code);
+  if (!loaded) return code;
+  const Model& m = *loaded;
   if (m.beam.discretisation == Discretisation::spectral)  // the scene draws the FE mesh's nodes and elements
     return fail(cmd, "beam.discretisation: spectral runs are not drawn (plot and run take them)", bad_input);
   if (!frames_fit(cmd, m, a.fps, code)) return code;
@@ -101,8 +102,9 @@ int cmd_sheet(const SheetArgs& a) {
   if (a.magnify < 0.0 || !std::isfinite(a.magnify)) return fail(cmd, "--magnify must be positive", bad_input);
   o.frames = a.frames, o.columns = a.columns, o.magnify = a.magnify;
   int code = ok;
-  Model m;
-  if (!load(cmd, a.case_path, a.sets, m, code)) return code;
+  const std::optional<Model> loaded = load(cmd, a.case_path, a.sets, code);
+  if (!loaded) return code;
+  const Model& m = *loaded;
   if (m.beam.discretisation == Discretisation::spectral)  // the scene draws the FE mesh's nodes and elements
     return fail(cmd, "beam.discretisation: spectral runs are not drawn (plot and run take them)", bad_input);
   if (!frames_fit(cmd, m, a.fps, code)) return code;
@@ -162,10 +164,13 @@ int cmd_plot(const PlotArgs& a, const std::vector<std::string>& extras) {
   std::vector<SeriesSpec> specs;
   std::string err;
   if (!parse_series(extras, specs, err)) return fail(cmd, err, bad_input);
-  std::vector<Model> models(specs.size());
+  std::vector<Model> models;
   int code = ok;
-  for (std::size_t i = 0; i < specs.size(); ++i)
-    if (!load(cmd, specs[i].path, specs[i].sets, models[i], code)) return code;
+  for (const SeriesSpec& spec : specs) {
+    std::optional<Model> m = load(cmd, spec.path, spec.sets, code);
+    if (!m) return code;
+    models.push_back(std::move(*m));
+  }
   std::vector<PlotSeries> series;
   for (std::size_t i = 0; i < specs.size(); ++i) {
     const Model& m = models[i];

@@ -3,6 +3,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -13,17 +14,16 @@ namespace slidelink::app {
 // Exit statuses shared by every command.
 enum Exit : int { ok = 0, io_error = 1, bad_input = 2, numerical_failure = 3 };
 
-// Loads a case for command `cmd`; a LoadError is printed (it names the key)
-// and sets `code` to bad_input.
-inline bool load(const char* cmd, const std::string& path, const std::vector<std::string>& sets,
-                 Model& m, int& code) {
+// Loads a case for command `cmd`; a LoadError is printed (it names the key),
+// sets `code` to bad_input and gives nothing.
+inline std::optional<Model> load(const char* cmd, const std::string& path, const std::vector<std::string>& sets,
+                                 int& code) {
   try {
-    m = load_case(path, sets);
-    return true;
+    return load_case(path, sets);
   } catch (const LoadError& e) {
     std::fprintf(stderr, "%s: error: %s\n", cmd, e.what());
     code = bad_input;
-    return false;
+    return std::nullopt;
   }
 }
 

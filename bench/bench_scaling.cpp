@@ -51,10 +51,12 @@ int equal_error(const std::string& path, std::vector<std::string> methods, doubl
   for (int n = 4; n <= max_n; n *= 2) {
     std::vector<std::string> base = extra;
     base.insert(base.end(), {"beam.elements=" + std::to_string(n), "formulation=consistent"});
-    Model ref_m = load_case(path, base);
     // Five decades below the target: radau9's error is ~0.1-5 rtol here.
-    ref_m.solver.method = Method::radau9, ref_m.solver.rtol = std::clamp(1e-5 * target, 1e-12, 1e-8);
-    ref_m.solver.atol = 1e-3 * ref_m.solver.rtol;
+    const double ref_rtol = std::clamp(1e-5 * target, 1e-12, 1e-8);
+    std::vector<std::string> ref_sets = base;
+    ref_sets.insert(ref_sets.end(), {"solver.method=radau9", setting("solver.rtol", ref_rtol),
+                                     setting("solver.atol", 1e-3 * ref_rtol)});
+    const Model ref_m = load_case(path, ref_sets);
     const TipTrace ref = tip_trace(ref_m, ref_m.output_interval);
     const double peak = ref.peak();
     std::printf("%6d", n);
@@ -64,8 +66,9 @@ int equal_error(const std::string& path, std::vector<std::string> methods, doubl
       for (double rtol = 1e-2; rtol >= 1e-11 && at < 0.0; rtol /= 10.0) {
         auto sets = base;
         sets.push_back("solver.method=" + methods[k]);
-        Model m = load_case(path, sets);
-        m.solver.rtol = rtol, m.solver.atol = 1e-3 * rtol;
+        sets.push_back(setting("solver.rtol", rtol));
+        sets.push_back(setting("solver.atol", 1e-3 * rtol));
+        const Model m = load_case(path, sets);
         std::vector<double> t;
         TipTrace tr;
         for (int r = 0; r < repeat; ++r) {

@@ -174,13 +174,14 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  Model m;
-  try {
-    m = load_case(case_path);
-  } catch (const LoadError& e) {
-    std::fprintf(stderr, "render_bench: %s\n", e.what());
-    return 2;
-  }
+  const Model m = [&] {
+    try {
+      return load_case(case_path);
+    } catch (const LoadError& e) {
+      std::fprintf(stderr, "render_bench: %s\n", e.what());
+      std::exit(2);
+    }
+  }();
   const fs::path tmp = fs::temp_directory_path() / ("slidelink_bench_" + std::to_string(::getpid()));
   fs::create_directories(tmp);
 

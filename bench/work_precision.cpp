@@ -306,8 +306,7 @@ int main(int argc, char** argv) {
         ref = std::move(*exact);
         cr.note = "time reference: exact LTI modal superposition";
       } else {
-        Model ref_m = base;
-        ref_m.solver.method = Method::dopri5, ref_m.solver.rtol = 1e-12, ref_m.solver.atol = 1e-15;
+        const Model ref_m = vary(base, {"solver.method=dopri5", "solver.rtol=1e-12", "solver.atol=1e-15"});
         ref = tip_trace(ref_m, base.output_interval);
       }
       const std::string ref_name = exact ? "exact (LTI modal superposition, core/modal.hpp)"
@@ -322,8 +321,7 @@ int main(int argc, char** argv) {
       cr.peak = ref.peak();
       if (!(cr.peak > 0)) cr.peak = 1.0;
       if (has_integrator(Method::cvode_bdf)) {
-        Model chk = base;
-        chk.solver.method = Method::cvode_bdf, chk.solver.rtol = 1e-11, chk.solver.atol = 1e-14;
+        const Model chk = vary(base, {"solver.method=cvode_bdf", "solver.rtol=1e-11", "solver.atol=1e-14"});
         const TipTrace c = tip_trace(chk, base.output_interval);
         if (c.result.ok) cr.ref_check = error_metrics(c.tip, ref.tip).max_abs / cr.peak;
       }
@@ -343,19 +341,21 @@ int main(int argc, char** argv) {
           const std::string curve = ga ? "generalized_alpha rho_inf=" + fmt(rho, "%g") : meth;
           const int npts = ga ? 13 : static_cast<int>(rtols.size());
           for (int k = 0; k < npts; ++k) {
-            Model m = base;
-            m.solver.method = method_named(meth);
+            std::vector<std::string> sets = {"solver.method=" + meth};
             Point p;
             p.integrator = curve;
             if (ga) {
-              m.solver.dt = 4e-3 / std::pow(2.0, k);
-              m.solver.rho_inf = rho;
-              p.param = "dt", p.value = m.solver.dt, p.rho_inf = rho;
+              sets.push_back(setting("solver.dt", 4e-3 / std::pow(2.0, k)));
+              sets.push_back(setting("solver.rho_inf", rho));
             } else {
-              m.solver.rtol = rtols[static_cast<size_t>(k)];
-              m.solver.atol = 1e-3 * m.solver.rtol;
-              p.param = "rtol", p.value = m.solver.rtol;
+              sets.push_back(setting("solver.rtol", rtols[static_cast<size_t>(k)]));
+              sets.push_back(setting("solver.atol", 1e-3 * rtols[static_cast<size_t>(k)]));
             }
+            const Model m = vary(base, sets);
+            if (ga)
+              p.param = "dt", p.value = m.solver.dt, p.rho_inf = rho;
+            else
+              p.param = "rtol", p.value = m.solver.rtol;
             p.run = timed_run(m);
             const bool okr = p.run.trace.result.ok;
             if (okr) p.time_err = error_metrics(p.run.trace.tip, ref.tip);
@@ -381,8 +381,8 @@ int main(int argc, char** argv) {
         cr.note += (cr.note.empty() ? "" : "; ") + std::string(b);
         std::fprintf(stderr, "   %s\n", b);
       } else {
-        Model tm = with_elements(base, a.ref_elements);
-        tm.solver.method = Method::generalized_alpha, tm.solver.dt = a.ref_dt;
+        const Model tm = vary(base, {"beam.elements=" + std::to_string(a.ref_elements),
+                                     "solver.method=generalized_alpha", setting("solver.dt", a.ref_dt)});
         const TipTrace tr = tip_trace(tm, base.output_interval);
         if (!tr.result.ok) {
           cr.note += (cr.note.empty() ? "" : "; ") + ("n-converged reference failed: " + tr.result.failure);

@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "core/integrator.hpp"
+#include "core/load.hpp"
 
 namespace slidelink {
 
@@ -115,12 +116,7 @@ TipTrace tip_trace(const Model& m, double interval, Integrator& integ) {
   return trace_with(m, interval, [&](const Observer& o) { return simulate(m, interval, o, integ); });
 }
 
-Model with_elements(const Model& m, int n) {
-  Model r = m;
-  r.beam.elements = n;
-  compile(r);
-  return r;
-}
+Model with_elements(const Model& m, int n) { return vary(m, {"beam.elements=" + std::to_string(n)}); }
 
 MeshStudy mesh_study(const std::function<Model(int)>& model_at, const std::vector<int>& elements,
                      double interval, const TipTrace* reference) {
@@ -208,9 +204,8 @@ ErrorEstimate estimate_errors(const Model& m) {
   // Time integration at the same n.
   char buf[160];
   if (!is_adaptive(m.solver.method)) {
-    Model h2 = m, h4 = m;
-    h2.solver.dt = m.solver.dt / 2;
-    h4.solver.dt = m.solver.dt / 4;
+    const Model h2 = vary(m, {setting("solver.dt", m.solver.dt / 2)});
+    const Model h4 = vary(m, {setting("solver.dt", m.solver.dt / 4)});
     TipTrace a, b;
     if (!extra(h2, "time estimate at dt/2", a) || !extra(h4, "time estimate at dt/4", b)) return e;
     const ErrorMetrics d1 = error_metrics(run.tip, a.tip), d2 = error_metrics(a.tip, b.tip);
@@ -221,9 +216,8 @@ ErrorEstimate estimate_errors(const Model& m) {
     e.time_rms = richardson_error_coarse(d1.rms, p_use);
     std::snprintf(buf, sizeof buf, "Richardson from dt, dt/2, dt/4 (dt = %g s)", m.solver.dt);
   } else {
-    Model tight = m;
-    tight.solver.rtol = m.solver.rtol / 100;
-    tight.solver.atol = m.solver.atol / 100;
+    const Model tight =
+        vary(m, {setting("solver.rtol", m.solver.rtol / 100), setting("solver.atol", m.solver.atol / 100)});
     TipTrace a;
     if (!extra(tight, "time estimate at rtol/100", a)) return e;
     const ErrorMetrics d = error_metrics(run.tip, a.tip);

@@ -66,7 +66,7 @@ struct TipTrace {
 TipTrace tip_trace(const Model& m, double interval);
 TipTrace tip_trace(const Model& m, double interval, Integrator& integ);
 
-// The model with n elements (derived members recompiled).
+// The model with n elements (reloaded: core/load.hpp vary()).
 Model with_elements(const Model& m, int n);
 
 // Mesh-refinement study: traces at increasing n, errors against the finest.

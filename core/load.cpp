@@ -2,12 +2,15 @@
 
 #include "core/integrator.hpp"
 
+#include <cassert>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
+#include <type_traits>
 #include <sstream>
 
 namespace slidelink {
@@ -88,9 +91,9 @@ class Reader {
     if (!v->is_string()) throw LoadError(path(key), "expected a string, got " + type_name(*v));
     return v->get<std::string>();
   }
-  template <class E>
-  E choice(const std::string& key, std::initializer_list<std::pair<const char*, E>> options,
-           std::optional<E> def = std::nullopt) {
+  template <class E, std::size_t N>
+  E choice(const std::string& key, const EnumName<E> (&options)[N],
+           std::type_identity_t<std::optional<E>> def = std::nullopt) {
     const json* v = get(key, !def);
     if (!v) return *def;
     if (!v->is_string()) throw LoadError(path(key), "expected a string, got " + type_name(*v));
@@ -102,6 +105,14 @@ class Reader {
       names += std::string("\"") + name + "\"";
     }
     throw LoadError(path(key), "unknown value \"" + s + "\" (expected one of " + names + ")");
+  }
+  // An integer in [lo, hi].
+  int integer_in(const std::string& key, long lo, long hi, std::optional<long> def = std::nullopt) {
+    const long x = integer(key, def);
+    if (x < lo || x > hi)
+      throw LoadError(path(key), "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " +
+                                     std::to_string(x));
+    return static_cast<int>(x);
   }
   Reader object(const std::string& key, bool required = true) {
     static const json empty = json::object();
@@ -139,9 +150,10 @@ Profile read_profile(Reader r) {
   if (const json* k = r.has("profile") ? r.get("profile", true) : nullptr;
       k && k->is_string() && (*k == "force" || *k == "torque"))
     throw LoadError(r.path("profile"), "force-driven joints are not supported yet");
-  p.kind = r.choice<ProfileKind>("profile", {{"hold", ProfileKind::hold},
-                                             {"constant_rate", ProfileKind::constant_rate},
-                                             {"cycloidal", ProfileKind::cycloidal}});
+  static constexpr EnumName<ProfileKind> kinds[] = {{"hold", ProfileKind::hold},
+                                                    {"constant_rate", ProfileKind::constant_rate},
+                                                    {"cycloidal", ProfileKind::cycloidal}};
+  p.kind = r.choice("profile", kinds);
   switch (p.kind) {
     case ProfileKind::hold: r.allow({"profile", "start"}); break;
     case ProfileKind::constant_rate: r.allow({"profile", "start", "rate"}); break;
@@ -163,7 +175,7 @@ Profile read_profile(Reader r) {
 
 // The free length must stay in (0, L_t): profiles are monotone, so the ends
 // of each monotone piece bound it.
-void check_slide(const Model& m, const std::string& path) {
+void check_slide(const CaseDef& m, const std::string& path) {
   std::vector<double> ts = {0.0, m.duration};
   if (m.slide.kind == ProfileKind::cycloidal)
     for (double t : {m.slide.begin, m.slide.begin + m.slide.time})
@@ -179,7 +191,7 @@ void check_slide(const Model& m, const std::string& path) {
 // Input outside what the model assumes is refused here, not found later as a
 // blow-up: linear (small-deflection) beam theory, and a beam whose first
 // bending frequency the integrators can follow in double precision.
-void check_assumptions(const Model& m) {
+void check_assumptions(const CaseDef& m) {
   const double L0 = evaluate(m.slide, 0.0).q;
   if (std::abs(m.initial_tip_deflection) > 0.1 * L0)
     throw LoadError("initial.tip_deflection", Reader::fmt(m.initial_tip_deflection) +
@@ -230,144 +242,174 @@ void apply_overrides(json& j, const std::vector<std::string>& sets) {
   }
 }
 
+namespace {
+
+BeamDef read_beam(Reader b, Formulation form) {
+  b.allow({"length", "mass_per_length", "EI", "elements", "end_mass", "transition_element", "discretisation",
+           "modes"});
+  BeamDef d;
+  d.length = b.positive("length");
+  d.mass_per_length = b.positive("mass_per_length");
+  d.EI = b.positive("EI");
+  d.elements = b.integer_in("elements", 1, 4096);
+  d.end_mass = b.nonnegative("end_mass", 0.0);
+  const bool paper = form == Formulation::paper;
+  d.transition = b.choice("transition_element", kTransitionNames,
+                          paper ? TransitionElement::full_length : TransitionElement::free_segment);
+  if (d.transition == TransitionElement::free_segment && paper)
+    throw LoadError(b.path("transition_element"),
+                    "free_segment is derived in the consistent (material) description; "
+                    "use it with formulation \"consistent\"");
+  d.discretisation = b.choice("discretisation", kDiscretisationNames, Discretisation::fe);
+  if (d.discretisation == Discretisation::spectral && paper)
+    throw LoadError(b.path("discretisation"),
+                    "the spectral reference carries the consistent formulation only; "
+                    "use it with formulation \"consistent\"");
+  d.modes = b.integer_in("modes", 2, 200, d.modes);
+  b.finish();
+  return d;
+}
+
+HubDef read_hub(Reader h) {
+  h.allow({"length", "mass", "inertia"});
+  HubDef d;
+  d.length = h.nonnegative("length");
+  d.mass = h.nonnegative("mass", 0.0);
+  d.inertia = h.nonnegative("inertia", 0.0);
+  h.finish();
+  return d;
+}
+
+ArmDef read_arm(Reader a) {
+  a.allow({"shoulder_length", "shoulder_mass", "shoulder_inertia"});
+  ArmDef d;
+  d.shoulder_length = a.nonnegative("shoulder_length", 0.0);
+  d.shoulder_mass = a.nonnegative("shoulder_mass", 0.0);
+  d.shoulder_inertia = a.nonnegative("shoulder_inertia", 0.0);
+  a.finish();
+  return d;
+}
+
+struct Joints {
+  Profile theta1, theta2, slide;
+};
+Joints read_joints(Reader js) {
+  js.allow({"theta1", "theta2", "slide"});
+  Joints d;
+  if (js.has("theta1")) d.theta1 = read_profile(js.object("theta1"));
+  if (js.has("theta2")) d.theta2 = read_profile(js.object("theta2"));
+  d.slide = read_profile(js.object("slide"));
+  js.finish();
+  return d;
+}
+
+double read_initial(Reader i) {
+  i.allow({"tip_deflection"});
+  const double w0 = i.number("tip_deflection", 0.0);
+  i.finish();
+  return w0;
+}
+
+Eigen::Vector2d read_gravity(Reader& top) {
+  const json* g = top.get("gravity", false);
+  if (!g) return Eigen::Vector2d::Zero();
+  if (!g->is_array() || g->size() != 2 || !(*g)[0].is_number() || !(*g)[1].is_number())
+    throw LoadError("gravity", "expected an array of two numbers [gX, gY]");
+  return {(*g)[0].get<double>(), (*g)[1].get<double>()};
+}
+
+double read_output_interval(Reader o) {
+  o.allow({"interval"});
+  const double dt = o.positive("interval", 0.01);
+  o.finish();
+  return dt;
+}
+
+// Resolves the defaults that depend on the element length l (case-format.md).
+SolverDef read_solver(Reader s, double l) {
+  s.allow({"method", "dt", "rtol", "atol", "rho_inf", "release_length", "quasi_static_length",
+           "quasi_static_deploy_length", "stage_solve", "stages", "h_min", "max_steps"});
+  SolverDef sv;
+  sv.method = s.choice("method", kMethodNames, sv.method);
+  if (!has_integrator(sv.method))
+    throw LoadError(s.path("method"), std::string(to_string(sv.method)) + " is not available in this build");
+  sv.dt = s.positive("dt", sv.dt);
+  sv.rtol = s.positive("rtol", sv.rtol);
+  sv.atol = s.positive("atol", sv.atol);
+  sv.rho_inf = s.number("rho_inf", sv.rho_inf);
+  if (sv.rho_inf < 0.0 || sv.rho_inf > 1.0)
+    throw LoadError(s.path("rho_inf"), "must be in [0, 1], got " + Reader::fmt(sv.rho_inf));
+  const double release = s.nonnegative("release_length", 0.0);  // 0: default
+  sv.release_length = release > 0.0 ? release : 1e-3 * l;
+  if (sv.release_length >= l) throw LoadError(s.path("release_length"), "must be below the element length");
+  const double qs = s.number("quasi_static_length", -1.0);  // < 0: default
+  sv.quasi_static_length = qs >= 0.0 ? qs : 0.05 * l;
+  const double qs_deploy = s.number("quasi_static_deploy_length", -1.0);  // < 0: default
+  sv.quasi_static_deploy_length = qs_deploy >= 0.0 ? qs_deploy : 0.1 * sv.quasi_static_length;
+  sv.stage_solve = s.choice("stage_solve", kStageSolveNames, sv.stage_solve);
+  const long stages = s.integer("stages", sv.stages);
+  if (stages < 1 || stages > 9 || stages % 2 == 0)
+    throw LoadError(s.path("stages"), "must be 1, 3, 5, 7 or 9, got " + std::to_string(stages));
+  sv.stages = static_cast<int>(stages);
+  sv.h_min = s.positive("h_min", sv.h_min);
+  sv.max_steps = s.integer("max_steps", sv.max_steps);
+  if (sv.max_steps < 1) throw LoadError(s.path("max_steps"), "must be >= 1");
+  s.finish();
+  return sv;
+}
+
+// Checks that span several keys, on the whole case.
+void check_case(const CaseDef& c) {
+  if (c.output_interval > c.duration) throw LoadError("output.interval", "must not exceed duration");
+  // Every row is kept in memory until the run is complete (files are whole or absent).
+  constexpr double kMaxRows = 1e7;
+  if (c.duration / c.output_interval + 1 > kMaxRows)
+    throw LoadError("output.interval", "gives " + Reader::fmt(std::floor(c.duration / c.output_interval) + 1) +
+                                           " rows, more than the limit of 1e7 (raise it or shorten duration)");
+  check_slide(c, "joints.slide");
+  check_assumptions(c);
+}
+
+}  // namespace
+
 Model model_from_json(const json& j, const std::string& default_name) {
-  Model m;
   Reader top(j, "");
   top.allow({"name", "description", "beam", "hub", "arm", "joints", "initial", "gravity", "formulation",
              "duration", "output", "solver"});
-  m.name = top.string("name", default_name);
-  m.description = top.string("description", "");
-
-  m.formulation = top.choice<Formulation>(
-      "formulation", {{"paper", Formulation::paper}, {"consistent", Formulation::consistent}},
-      Formulation::consistent);
-  {
-    Reader b = top.object("beam");
-    b.allow({"length", "mass_per_length", "EI", "elements", "end_mass", "transition_element", "discretisation",
-             "modes"});
-    m.beam.length = b.positive("length");
-    m.beam.mass_per_length = b.positive("mass_per_length");
-    m.beam.EI = b.positive("EI");
-    const long n = b.integer("elements");
-    if (n < 1 || n > 4096) throw LoadError(b.path("elements"), "must be in [1, 4096], got " + std::to_string(n));
-    m.beam.elements = static_cast<int>(n);
-    m.beam.end_mass = b.nonnegative("end_mass", 0.0);
-    const TransitionElement def = m.formulation == Formulation::consistent
-                                      ? TransitionElement::free_segment
-                                      : TransitionElement::full_length;
-    m.beam.transition = b.choice<TransitionElement>(
-        "transition_element",
-        {{"full_length", TransitionElement::full_length}, {"free_segment", TransitionElement::free_segment}},
-        def);
-    if (m.beam.transition == TransitionElement::free_segment && m.formulation == Formulation::paper)
-      throw LoadError(b.path("transition_element"),
-                      "free_segment is derived in the consistent (material) description; "
-                      "use it with formulation \"consistent\"");
-    m.beam.discretisation = b.choice<Discretisation>(
-        "discretisation", {{"fe", Discretisation::fe}, {"spectral", Discretisation::spectral}}, Discretisation::fe);
-    if (m.beam.discretisation == Discretisation::spectral && m.formulation == Formulation::paper)
-      throw LoadError(b.path("discretisation"),
-                      "the spectral reference carries the consistent formulation only; "
-                      "use it with formulation \"consistent\"");
-    const long modes = b.integer("modes", m.beam.modes);
-    if (modes < 2 || modes > 200) throw LoadError(b.path("modes"), "must be in [2, 200], got " + std::to_string(modes));
-    m.beam.modes = static_cast<int>(modes);
-    b.finish();
-  }
-  {
-    Reader h = top.object("hub");
-    h.allow({"length", "mass", "inertia"});
-    m.hub.length = h.nonnegative("length");
-    m.hub.mass = h.nonnegative("mass", 0.0);
-    m.hub.inertia = h.nonnegative("inertia", 0.0);
-    h.finish();
-  }
-  {
-    Reader a = top.object("arm", false);
-    a.allow({"shoulder_length", "shoulder_mass", "shoulder_inertia"});
-    m.arm.shoulder_length = a.nonnegative("shoulder_length", 0.0);
-    m.arm.shoulder_mass = a.nonnegative("shoulder_mass", 0.0);
-    m.arm.shoulder_inertia = a.nonnegative("shoulder_inertia", 0.0);
-    a.finish();
-  }
-  {
-    Reader js = top.object("joints");
-    js.allow({"theta1", "theta2", "slide"});
-    if (js.has("theta1")) m.theta1 = read_profile(js.object("theta1"));
-    if (js.has("theta2")) m.theta2 = read_profile(js.object("theta2"));
-    m.slide = read_profile(js.object("slide"));
-    js.finish();
-  }
-  {
-    Reader i = top.object("initial", false);
-    i.allow({"tip_deflection"});
-    m.initial_tip_deflection = i.number("tip_deflection", 0.0);
-    i.finish();
-  }
-  if (const json* g = top.get("gravity", false)) {
-    if (!g->is_array() || g->size() != 2 || !(*g)[0].is_number() || !(*g)[1].is_number())
-      throw LoadError("gravity", "expected an array of two numbers [gX, gY]");
-    m.gravity = {(*g)[0].get<double>(), (*g)[1].get<double>()};
-  }
-  m.duration = top.positive("duration");
-  {
-    Reader o = top.object("output", false);
-    o.allow({"interval"});
-    m.output_interval = o.positive("interval", 0.01);
-    o.finish();
-  }
-  {
-    Reader s = top.object("solver", false);
-    s.allow({"method", "dt", "rtol", "atol", "rho_inf", "release_length", "quasi_static_length", "quasi_static_deploy_length", "stage_solve", "stages", "h_min",
-             "max_steps"});
-    SolverDef& sv = m.solver;
-    sv.method = s.choice<Method>("method",
-                                 {{"generalized_alpha", Method::generalized_alpha},
-                                  {"dopri5", Method::dopri5},
-                                  {"cvode_bdf", Method::cvode_bdf},
-                                  {"cvode_adams", Method::cvode_adams},
-                                  {"radau5", Method::radau5},
-                                  {"radau9", Method::radau9}},
-                                 sv.method);
-    if (!has_integrator(sv.method))
-      throw LoadError(s.path("method"), std::string(to_string(sv.method)) + " is not available in this build");
-    sv.dt = s.positive("dt", sv.dt);
-    sv.rtol = s.positive("rtol", sv.rtol);
-    sv.atol = s.positive("atol", sv.atol);
-    sv.rho_inf = s.number("rho_inf", sv.rho_inf);
-    if (sv.rho_inf < 0.0 || sv.rho_inf > 1.0)
-      throw LoadError(s.path("rho_inf"), "must be in [0, 1], got " + Reader::fmt(sv.rho_inf));
-    sv.release_length = s.nonnegative("release_length", sv.release_length);
-    sv.quasi_static_length = s.number("quasi_static_length", sv.quasi_static_length);
-    sv.quasi_static_deploy_length = s.number("quasi_static_deploy_length", sv.quasi_static_deploy_length);
-    sv.stage_solve = s.choice<StageSolve>(
-        "stage_solve",
-        {{"transformed", StageSolve::transformed}, {"uncorrected", StageSolve::uncorrected}, {"coupled", StageSolve::coupled}},
-        sv.stage_solve);
-    const long stages = s.integer("stages", sv.stages);
-    if (stages < 1 || stages > 9 || stages % 2 == 0)
-      throw LoadError(s.path("stages"), "must be 1, 3, 5, 7 or 9, got " + std::to_string(stages));
-    sv.stages = static_cast<int>(stages);
-    sv.h_min = s.positive("h_min", sv.h_min);
-    sv.max_steps = s.integer("max_steps", sv.max_steps);
-    if (sv.max_steps < 1) throw LoadError(s.path("max_steps"), "must be >= 1");
-    s.finish();
-  }
+  // Read in the case file's order, so the first error reported is the first one met.
+  std::string name = top.string("name", default_name);
+  std::string description = top.string("description", "");
+  const Formulation form = top.choice("formulation", kFormulationNames, Formulation::consistent);
+  BeamDef beam = read_beam(top.object("beam"), form);
+  HubDef hub = read_hub(top.object("hub"));
+  ArmDef arm = read_arm(top.object("arm", false));
+  Joints joints = read_joints(top.object("joints"));
+  const double w0 = read_initial(top.object("initial", false));
+  const Eigen::Vector2d g = read_gravity(top);
+  const double duration = top.positive("duration");
+  const double interval = read_output_interval(top.object("output", false));
+  SolverDef solver = read_solver(top.object("solver", false), beam.length / beam.elements);
   top.finish();
+  CaseDef c{.name = std::move(name), .description = std::move(description), .formulation = form,
+            .beam = beam, .hub = hub, .arm = arm, .theta1 = joints.theta1, .theta2 = joints.theta2,
+            .slide = joints.slide, .initial_tip_deflection = w0, .gravity = g, .duration = duration,
+            .output_interval = interval, .solver = solver,
+            .source = std::make_shared<const json>(j)};
+  check_case(c);
+  return Model(std::move(c));
+}
 
-  if (m.output_interval > m.duration)
-    throw LoadError("output.interval", "must not exceed duration");
-  // Every row is kept in memory until the run is complete (files are whole or absent).
-  constexpr double kMaxRows = 1e7;
-  if (m.duration / m.output_interval + 1 > kMaxRows)
-    throw LoadError("output.interval", "gives " + Reader::fmt(std::floor(m.duration / m.output_interval) + 1) +
-                                           " rows, more than the limit of 1e7 (raise it or shorten duration)");
-  check_slide(m, "joints.slide");
-  check_assumptions(m);
-  compile(m);
-  if (m.release_length >= m.element_length)
-    throw LoadError("solver.release_length", "must be below the element length");
-  return m;
+Model vary(const Model& m, const std::vector<std::string>& sets) {
+  assert(m.source);
+  json j = *m.source;
+  apply_overrides(j, sets);
+  return model_from_json(j, m.name);
+}
+
+std::string setting(const std::string& key, double value) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", value);
+  return key + "=" + buf;
 }
 
 Model load_case(const std::string& path, const std::vector<std::string>& sets) {

@@ -30,4 +30,11 @@ Model model_from_json(const nlohmann::json& j, const std::string& default_name =
 // Reads, overrides, validates and compiles. Throws LoadError.
 Model load_case(const std::string& path, const std::vector<std::string>& sets = {});
 
+// The model loaded again from m's case with more overrides ("solver.rtol=1e-8"):
+// every default is resolved anew (release length for a new n). Throws LoadError.
+Model vary(const Model& m, const std::vector<std::string>& sets);
+
+// "key=value" with value printed to round-trip (%.17g).
+std::string setting(const std::string& key, double value);
+
 }  // namespace slidelink

@@ -12,17 +12,18 @@ MeshStatus mesh_status(const Model& m, double L, double L_dot) {
   const int n = m.beam.elements;
   // Nodes are ordered tail to tip, so the free ones are a suffix.
   const double l = m.element_length;
-  int j = static_cast<int>(std::floor((m.beam.length - L + m.release_length) / l));
+  const SolverDef& sv = m.solver;
+  int j = static_cast<int>(std::floor((m.beam.length - L + sv.release_length) / l));
   j = std::clamp(j, 0, n + 1);
-  while (j > 0 && node_past_exit(m, j - 1, L) > m.release_length) --j;
-  while (j <= n && node_past_exit(m, j, L) <= m.release_length) ++j;
+  while (j > 0 && node_free(m, j - 1, L)) --j;
+  while (j <= n && !node_free(m, j, L)) ++j;
   s.first_active = j;
   s.active_dofs = 2 * (n + 1 - j);
   s.dof_offset = 2 * j;
   if (j >= 1 && j <= n) {
     s.transition = j - 1;
     s.transition_free = node_past_exit(m, j, L);
-    s.quasi_static = s.transition_free < (L_dot > 0.0 ? m.quasi_static_deploy_length : m.quasi_static_length);
+    s.quasi_static = s.transition_free < (L_dot > 0.0 ? sv.quasi_static_deploy_length : sv.quasi_static_length);
   }
   return s;
 }
@@ -34,10 +35,11 @@ std::vector<double> mesh_event_times(const Model& m) {
   const int samples = 2048;
   // Level 0: release; 1: quasi-static, counted inward only; 2: quasi-static
   // while deploying, counted outward only (a level matters in its own direction).
-  const double levels[3] = {m.release_length, m.quasi_static_length, m.quasi_static_deploy_length};
+  const SolverDef& sv = m.solver;
+  const double levels[3] = {sv.release_length, sv.quasi_static_length, sv.quasi_static_deploy_length};
   for (int li = 0; li < 3; ++li) {
     const double lev = levels[li];
-    if (li > 0 && !(lev > m.release_length)) continue;
+    if (li > 0 && !(lev > sv.release_length)) continue;
     for (int j = 0; j <= m.beam.elements; ++j) {
       auto level = [&](double t) { return node_past_exit(m, j, evaluate(m.slide, t).q) - lev; };
       double t0 = 0.0, f0 = level(t0);

@@ -1,7 +1,7 @@
 #include "core/model.hpp"
 
 #include <algorithm>
-#include <stdexcept>
+#include <cassert>
 
 #include "core/mesh.hpp"
 
@@ -12,50 +12,49 @@ void sort_unique(std::vector<double>& v) {
   std::sort(v.begin(), v.end());
   v.erase(std::unique(v.begin(), v.end()), v.end());
 }
-}  // namespace
 
-const char* to_string(Formulation f) { return f == Formulation::paper ? "paper" : "consistent"; }
-
-const char* to_string(TransitionElement t) {
-  return t == TransitionElement::free_segment ? "free_segment" : "full_length";
-}
-
-const char* to_string(Discretisation d) { return d == Discretisation::spectral ? "spectral" : "fe"; }
-
-const char* to_string(Method m) {
-  switch (m) {
-    case Method::generalized_alpha: return "generalized_alpha";
-    case Method::dopri5: return "dopri5";
-    case Method::cvode_bdf: return "cvode_bdf";
-    case Method::cvode_adams: return "cvode_adams";
-    case Method::radau5: return "radau5";
-    case Method::radau9: return "radau9";
-  }
+template <class E, std::size_t N>
+const char* name_in(const EnumName<E> (&table)[N], E value) {
+  for (const auto& [name, v] : table)
+    if (v == value) return name;
   return "?";
 }
+}  // namespace
 
-void compile(Model& m) {
-  if (m.beam.elements < 1) throw std::invalid_argument("beam.elements must be >= 1");
-  m.element_length = m.beam.length / m.beam.elements;
-  m.release_length =
-      m.solver.release_length > 0.0 ? m.solver.release_length : 1e-3 * m.element_length;
-  m.quasi_static_length = m.solver.quasi_static_length >= 0.0 ? m.solver.quasi_static_length
-                                                               : 0.05 * m.element_length;
-  m.quasi_static_deploy_length = m.solver.quasi_static_deploy_length >= 0.0 ? m.solver.quasi_static_deploy_length
-                                                                             : 0.1 * m.quasi_static_length;
-  m.nodes = m.beam.elements + 1;
-  m.dofs = 2 * m.nodes;
-  m.em = element_matrices(m.beam.mass_per_length, m.beam.EI, m.element_length);
-  m.segment = m.beam.transition == TransitionElement::free_segment;
-  m.rotates = !is_static(m.theta1) || !is_static(m.theta2);
-  m.has_gravity = m.gravity.squaredNorm() > 0.0;
-  m.mesh_events = mesh_event_times(m);
-  m.profile_breaks.clear();
-  for (const Profile* p : {&m.theta1, &m.theta2, &m.slide}) profile_breaks(*p, m.duration, m.profile_breaks);
-  sort_unique(m.profile_breaks);
-  m.segment_ends = m.mesh_events;
-  m.segment_ends.insert(m.segment_ends.end(), m.profile_breaks.begin(), m.profile_breaks.end());
-  sort_unique(m.segment_ends);
+const char* to_string(Formulation f) { return name_in(kFormulationNames, f); }
+const char* to_string(TransitionElement t) { return name_in(kTransitionNames, t); }
+const char* to_string(Discretisation d) { return name_in(kDiscretisationNames, d); }
+const char* to_string(Method m) { return name_in(kMethodNames, m); }
+const char* to_string(StageSolve s) { return name_in(kStageSolveNames, s); }
+
+namespace {
+std::vector<double> breaks_of(const CaseDef& c) {
+  std::vector<double> b;
+  for (const Profile* p : {&c.theta1, &c.theta2, &c.slide}) profile_breaks(*p, c.duration, b);
+  sort_unique(b);
+  return b;
+}
+
+std::vector<double> merged(std::vector<double> a, const std::vector<double>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  sort_unique(a);
+  return a;
+}
+}  // namespace
+
+Model::Model(CaseDef c)
+    : CaseDef(std::move(c)),
+      element_length(beam.length / beam.elements),
+      nodes(beam.elements + 1),
+      dofs(2 * nodes),
+      em(element_matrices(beam.mass_per_length, beam.EI, element_length)),
+      segment(beam.transition == TransitionElement::free_segment),
+      rotates(!is_static(theta1) || !is_static(theta2)),
+      mesh_events(mesh_event_times(*this)),  // reads only the members above
+      profile_breaks(breaks_of(*this)),
+      segment_ends(merged(mesh_events, profile_breaks)) {
+  assert(beam.elements >= 1 && beam.length > 0.0);
+  assert(solver.release_length > 0.0 && solver.release_length < element_length);
 }
 
 }  // namespace slidelink

@@ -13,10 +13,8 @@ ShapePoint shape_at(const Model& m, const Eigen::VectorXd& q, double s, double L
   const int i = std::clamp(static_cast<int>(std::floor(s / l)), 0, n - 1);
   const double x = std::clamp(s - i * l, 0.0, l);
   const Eigen::Vector4d qe = q.segment<4>(2 * i);
-  const bool inner_frozen = node_past_exit(m, i, L) <= m.release_length;
-  const bool outer_free = node_past_exit(m, i + 1, L) > m.release_length;
-  if (!outer_free) return {};
-  if (inner_frozen) {
+  if (!node_free(m, i + 1, L)) return {};
+  if (!node_free(m, i, L)) {  // the transition element
     const double eps = node_past_exit(m, i + 1, L);
     const double xe = std::min(past_exit, eps);  // from the exit
     const Eigen::Vector2d qo = qe.tail<2>();

@@ -7,9 +7,7 @@
 namespace slidelink::render {
 
 RunRecord record_run(const Model& m, double interval) {
-  RunRecord r;
-  r.model = m;
-  r.interval = interval;
+  RunRecord r{m, interval};
   r.frames.reserve(static_cast<std::size_t>(std::floor(m.duration / interval)) + 2);
   const RunResult res = simulate(m, interval, [&](const Sample& s) {
     r.frames.push_back(FrameState{s.t, *s.kin, *s.mesh, *s.q});

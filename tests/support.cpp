@@ -1,4 +1,5 @@
 #define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
+#include <fstream>
 #include <doctest/doctest.h>
 
 #include "tests/support.hpp"
@@ -27,5 +28,10 @@ double max_diff(const std::vector<double>& a, const std::vector<double>& b) {
 }
 
 std::string repo_path(const std::string& rel) { return std::string(SLIDELINK_SOURCE_DIR) + "/" + rel; }
+
+nlohmann::json case_json(const std::string& rel) {
+  std::ifstream in(repo_path(rel));
+  return nlohmann::json::parse(in);
+}
 
 }  // namespace slidelink::test

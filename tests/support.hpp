@@ -49,4 +49,7 @@ double max_diff(const std::vector<double>& a, const std::vector<double>& b);
 
 std::string repo_path(const std::string& rel);  // path inside the source tree
 
+// A case file of the source tree as JSON, for variants --set cannot express (arrays: gravity).
+nlohmann::json case_json(const std::string& rel);
+
 }  // namespace slidelink::test

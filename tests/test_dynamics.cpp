@@ -112,11 +112,10 @@ TEST_CASE("the step loop does not allocate") {
 
 TEST_CASE("numerical failure is detected, reported with its time, and stops the run") {
   // A beam pulled far beyond its buckling load by axial deceleration blows up.
-  const Model m = test::model_of(test::held_case(3.0), {"formulation=consistent", "beam.elements=8", "duration=5",
-                                                        "initial.tip_deflection=0.01", "beam.end_mass=50",
-                                                        "solver.method=dopri5"});
-  Model bad = m;
-  bad.gravity = {-2000.0, 0.0};  // 200 g along the beam, toward the hub: compressive
+  nlohmann::json j = test::held_case(3.0);
+  j["gravity"] = {-2000.0, 0.0};  // 200 g along the beam, toward the hub: compressive
+  const Model bad = test::model_of(j, {"formulation=consistent", "beam.elements=8", "duration=5",
+                                       "initial.tip_deflection=0.01", "beam.end_mass=50", "solver.method=dopri5"});
   const test::Trace tr = test::run_trace(bad);
   CHECK_FALSE(tr.result.ok);
   INFO("failure: " << tr.result.failure);

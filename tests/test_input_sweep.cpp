@@ -2,6 +2,7 @@
 // scalar key set to each hostile value is either refused at load with the
 // key's path (LoadError) or runs to a clean RunResult. Anything else (another
 // exception, an abort, a UBSan report in the sanitizer build) fails.
+#include <optional>
 #include <doctest/doctest.h>
 
 #include <filesystem>
@@ -46,18 +47,24 @@ TEST_CASE("every case x every scalar key x {0, -1, 1e308, 1e-308, nan, inf, \"\"
         for (const std::string& v : values) {
           nlohmann::json j = base;
           ++loads;
-          Model m;
+          std::optional<Model> loaded;
           try {
             apply_overrides(j, {key + "=" + v});
-            m = model_from_json(j, "sweep");
+            loaded.emplace(model_from_json(j, "sweep"));
           } catch (const LoadError& e) {
             ++refused;
             continue;
           }
-          // Loaded: a short run must end cleanly, ok or with a diagnosis.
-          m.duration = std::min(m.duration, 0.02);
-          m.output_interval = std::min(m.output_interval, m.duration);
-          compile(m);
+          // Loaded: a short run must end cleanly, ok or with a diagnosis. The
+          // short duration is a variant that may itself be refused (a slide
+          // that leaves the beam later): then the whole run is the check.
+          std::optional<Model> short_run;
+          try {
+            short_run.emplace(vary(*loaded, {setting("duration", std::min(loaded->duration, 0.02)),
+                                             setting("output.interval", std::min(loaded->output_interval, 0.02))}));
+          } catch (const LoadError&) {
+          }
+          const Model& m = short_run ? *short_run : *loaded;
           const std::string what = entry.path().filename().string() + " " + key + "=" + v;
           try {
             const RunResult r = simulate(m, m.output_interval, nullptr);

@@ -83,11 +83,11 @@ TEST_CASE("mesh events: crossing times of a constant-rate slide are exact (tol 1
       j["joints"]["slide"]["rate"] = V;
       j["solver"]["quasi_static_deploy_length"] = std::stod(deploy);
       const Model m = test::model_of(j);
-      REQUIRE(m.quasi_static_length > m.release_length);
-      CHECK(m.quasi_static_deploy_length == doctest::Approx(deploy == "-1" ? 0.1 * m.quasi_static_length : std::stod(deploy)));
-      std::vector<double> levels = {m.release_length};
-      const double qs = V < 0 ? m.quasi_static_length : m.quasi_static_deploy_length;
-      if (qs > m.release_length) levels.push_back(qs);
+      REQUIRE(m.solver.quasi_static_length > m.solver.release_length);
+      CHECK(m.solver.quasi_static_deploy_length == doctest::Approx(deploy == "-1" ? 0.1 * m.solver.quasi_static_length : std::stod(deploy)));
+      std::vector<double> levels = {m.solver.release_length};
+      const double qs = V < 0 ? m.solver.quasi_static_length : m.solver.quasi_static_deploy_length;
+      if (qs > m.solver.release_length) levels.push_back(qs);
       std::vector<double> expect;
       for (double level : levels)
         for (int k = 0; k <= m.beam.elements; ++k) {
@@ -103,14 +103,14 @@ TEST_CASE("mesh events: crossing times of a constant-rate slide are exact (tol 1
 
 TEST_CASE("mesh status: the quasi-static length is quasi_static_length unless the free length grows, then quasi_static_deploy_length (default 0.1 of it)") {
   const Model m = test::model_of(test::paper_case());
-  REQUIRE(m.quasi_static_deploy_length == doctest::Approx(0.1 * m.quasi_static_length));
+  REQUIRE(m.solver.quasi_static_deploy_length == doctest::Approx(0.1 * m.solver.quasi_static_length));
   for (double f : {0.05, 0.5})  // node 2 below both lengths, then between them
     for (double rate : {-0.3, 0.0, 0.3}) {
-      const double eps = f * m.quasi_static_length;
+      const double eps = f * m.solver.quasi_static_length;
       const MeshStatus s = mesh_status(m, 1.8 + eps, rate);
       INFO("eps = " << eps << " m, L' = " << rate);
       REQUIRE(s.transition_free == doctest::Approx(eps));
-      CHECK(s.quasi_static == (eps < (rate > 0 ? m.quasi_static_deploy_length : m.quasi_static_length)));
+      CHECK(s.quasi_static == (eps < (rate > 0 ? m.solver.quasi_static_deploy_length : m.solver.quasi_static_length)));
     }
 }
 
@@ -121,6 +121,6 @@ TEST_CASE("mesh status: frozen suffix, transition element and its free length") 
   CHECK(s.transition == 1);
   CHECK(s.transition_free == doctest::Approx(0.2));
   CHECK(s.active_dofs == 6);
-  const MeshStatus r = mesh_status(m, 1.8 + 0.5 * m.release_length);  // node 2 just past, not released
+  const MeshStatus r = mesh_status(m, 1.8 + 0.5 * m.solver.release_length);  // node 2 just past, not released
   CHECK(r.first_active == 3);
 }

@@ -22,8 +22,7 @@ double vs_dopri(const Model& m) {
   const auto ex = exact_lti_tip_trace(m, m.output_interval, &why);
   INFO("refused: " << why);
   REQUIRE(ex.has_value());
-  Model d = m;
-  d.solver.method = Method::dopri5, d.solver.rtol = 1e-12, d.solver.atol = 1e-15;
+  const Model d = vary(m, {"solver.method=dopri5", "solver.rtol=1e-12", "solver.atol=1e-15"});
   const TipTrace ref = tip_trace(d, d.output_interval);
   REQUIRE(ref.result.ok);
   REQUIRE(ex->t.size() == ref.t.size());
@@ -60,9 +59,9 @@ TEST_CASE("modal reference: free vibration over 2 s agrees with dopri5 at rtol 1
     CHECK(d < 1e-10);
   }
   SUBCASE("gravity across and along the beam (static offset, geometric stiffness)") {
-    Model m = load_case(fv_path(), base);
-    m.gravity = {3.0, -9.81};
-    compile(m);
+    nlohmann::json j = test::case_json("cases/stress/free_vibration_1000s.json");
+    j["gravity"] = {3.0, -9.81};
+    const Model m = test::model_of(j, base);
     const double d = vs_dopri(m);
     INFO("rel diff " << d);
     CHECK(d < 1e-10);

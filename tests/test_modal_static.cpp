@@ -108,8 +108,9 @@ TEST_CASE("static tip load gives P L^3 / (3 EI), also with the exit inside an el
 
 TEST_CASE("uniform load (gravity across the beam) gives q L^4 / (8 EI) with the exit on a node (rel 1e-10)") {
   const double L = 1.8;
-  Model m = test::model_of(test::held_case(1.8), {"formulation=consistent", "beam.elements=8"});
-  m.gravity = {0.0, -9.81};
+  nlohmann::json j = test::held_case(1.8);
+  j["gravity"] = {0.0, -9.81};
+  const Model m = test::model_of(j, {"formulation=consistent", "beam.elements=8"});
   const MeshStatus s = mesh_status(m, L);
   System sys(m);
   const Kinematics k = arm_kinematics(m, 0.0);

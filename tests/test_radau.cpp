@@ -145,8 +145,8 @@ TEST_CASE("radau5 and radau9 against the exact modal solution of a 2 s free vibr
   for (Method method : {Method::radau5, Method::radau9}) {
     double prev = 1.0;
     for (double rtol : {1e-4, 1e-6, 1e-8}) {
-      Model m = base;
-      m.solver.method = method, m.solver.rtol = rtol, m.solver.atol = 1e-3 * rtol;
+      const Model m = vary(base, {std::string("solver.method=") + to_string(method), setting("solver.rtol", rtol),
+                                  setting("solver.atol", 1e-3 * rtol)});
       const TipTrace tr = tip_trace(m, m.output_interval);
       REQUIRE(tr.result.ok);
       const ErrorMetrics e = error_metrics(tr.tip, ex->tip);
@@ -258,8 +258,7 @@ TEST_CASE("radau9 ends a segment where the motion stops: no error jump at the ki
   // step across it is not of the method's order there.
   const Model m = load_case(test::repo_path("cases/fig13_config2_forward_endmass.json"), {"beam.elements=4"});
   REQUIRE(m.profile_breaks == std::vector<double>{4.0});
-  Model tight = m;
-  tight.solver.rtol = 1e-10, tight.solver.atol = 1e-13;
+  const Model tight = vary(m, {"solver.rtol=1e-10", "solver.atol=1e-13"});
   const TipTrace run = tip_trace(m, 0.005), ref = tip_trace(tight, 0.005);
   REQUIRE(run.result.ok);
   REQUIRE(ref.result.ok);

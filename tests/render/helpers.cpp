@@ -25,9 +25,7 @@ Model fig04_model(double duration, const std::string& extra_json) {
 
 RunRecord synthetic_record(const Model& m, const std::vector<double>& times,
                            const std::function<Eigen::VectorXd(double)>& q_of_t) {
-  RunRecord r;
-  r.model = m;
-  r.interval = times.size() > 1 ? times[1] - times[0] : 1.0;
+  RunRecord r{m, times.size() > 1 ? times[1] - times[0] : 1.0};
   for (double t : times) {
     const Kinematics k = arm_kinematics(m, t);
     r.frames.push_back(FrameState{t, k, mesh_status(m, k.L.q), q_of_t(t)});
