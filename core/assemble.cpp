@@ -49,73 +49,85 @@ void assemble_bending(const Model& m, const MeshStatus& s, BandMatrix& K) {
   for (int i = first_element(s); i < n && N > 0; ++i) K.add_block(row_of(s, i), bending(m, s, i));
 }
 
-void assemble_dkf(const Model& m, const Kinematics& k, const MeshStatus& s, System& sys) {
-  const int N = s.active_dofs, n = m.beam.elements;
+namespace {
+
+// What every element shares at one instant (physics.md section 4): terms the
+// motion cannot have (no spin, no axial acceleration, consistent
+// formulation) are skipped.
+struct InstantTerms {
+  Mat4 K_common;      // -theta_dot^2 M + 1/2 theta_dot^2 ka2 (+ paper: S_ddot C^T - S_dot^2 B) [N/m ...]
+  Vec4 f_per_S;       // forcing per unit element position S_i [N/m ...]
+  Vec4 f_fixed;       // forcing independent of S_i [N ...]
+  Mat4 G;             // the paper's gyroscopic S_dot (C^T - C) [kg/s ...]
+  bool tension;       // any axial force: the geometric stiffness is needed
+  bool forced;        // f_per_S or f_fixed nonzero
+  bool gyroscopic;    // G is added (paper, sliding)
+};
+
+InstantTerms instant_terms(const Model& m, const Kinematics& k, const AxialForce& axial) {
   const bool paper = m.formulation == Formulation::paper;
   const double c = paper ? 1.0 : 0.0;
   const ElementMatrices& em = m.em;
-  const double l = m.element_length, rho = m.beam.mass_per_length, me = m.beam.end_mass;
-
   const double w = k.theta_dot, w2 = w * w, wd = k.theta_ddot;
   const double Sd = k.L.qd, Sdd = k.L.qdd;
   // Gravity acts on the elastic coordinates only in the consistent model (paper's assumption 3).
-  const double g_par = paper ? 0.0 : k.g_par, g_perp = paper ? 0.0 : k.g_perp;
-  const double A = Sdd + k.a_par - g_par;  // axial acceleration less gravity [m/s^2]
-  const double Se = k.S + m.beam.length;   // tip position x1 [m]
-
-  sys.K.reset(N);
-  sys.D.reset(N);
-  sys.f.head(N).setZero();
-  if (N == 0) return;
-
-  // Parts shared by every element at this instant; terms the motion cannot
-  // have (no spin, no axial acceleration, consistent formulation) are skipped.
+  const double g_perp = paper ? 0.0 : k.g_perp;
   const bool spin = w != 0.0 || wd != 0.0;
-  const bool axial = spin || A != 0.0;
   const bool convective = paper && (Sd != 0.0 || Sdd != 0.0);
-  Mat4 K_common = Mat4::Zero();
-  if (spin) K_common += 0.5 * w2 * em.ka2 - w2 * em.M;
-  if (convective) K_common += Sdd * em.C.transpose() - Sd * Sd * em.B;
-  const Vec4 f1 = -wd * em.a + c * Sd * w * em.b;  // times S_i
-  const Vec4 f0 = -wd * em.e - (k.a_perp + 2.0 * w * Sd - g_perp) * em.a +
-                  c * (Sd * w * em.d + Sd * k.v_perp * em.b);
-  const bool forced = f1.squaredNorm() + f0.squaredNorm() > 0.0;
+  InstantTerms t;
+  t.K_common = Mat4::Zero();
+  if (spin) t.K_common += 0.5 * w2 * em.ka2 - w2 * em.M;
+  if (convective) t.K_common += Sdd * em.C.transpose() - Sd * Sd * em.B;
+  t.f_per_S = -wd * em.a + c * Sd * w * em.b;
+  t.f_fixed = -wd * em.e - (k.a_perp + 2.0 * w * Sd - g_perp) * em.a + c * (Sd * w * em.d + Sd * k.v_perp * em.b);
+  t.forced = t.f_per_S.squaredNorm() + t.f_fixed.squaredNorm() > 0.0;
   // The paper's gyroscopic term, on every element; the free segment's own
-  // velocity coupling is added by free_segment() alone. (Adding G wherever
-  // D was nonzero put the paper's term into the consistent model whenever a
-  // free segment was present: issue 12, 0.56% of peak on fig04 at any n.)
-  const bool gyroscopic = convective && Sd != 0.0;
-  const Mat4 G = Sd * (em.C.transpose() - em.C);
-  sys.has_D = gyroscopic || (m.segment && s.transition >= 0);
+  // velocity coupling comes from free_segment() alone (adding G wherever D
+  // was nonzero put the paper's term into the consistent model: issue 12).
+  t.gyroscopic = convective && Sd != 0.0;
+  t.G = Sd * (em.C.transpose() - em.C);
+  t.tension = spin || axial.A != 0.0 || (!paper && axial.tip != 0.0);
+  return t;
+}
 
-  // Axial force carried through element i from everything outboard of it.
-  double T = paper ? 0.0 : me * (w2 * Se - A);
-  const bool tension = axial || T != 0.0;
-  for (int i = n - 1; i >= first_element(s); --i) {
-    const double Si = k.S + i * l;
-    const int r = row_of(s, i);
-    if (is_segment(m, s, i)) {
-      const SegmentTerms seg = free_segment(m, k, s.transition_free, T);
-      for (int a = 0; a < 2; ++a) {
-        sys.f[a] += seg.f[a];
-        for (int b = 0; b < 2; ++b) sys.K(a, b) += seg.K(a, b), sys.D(a, b) += seg.D(a, b);
-      }
-      continue;  // first element: nothing inboard needs its tension
-    }
-    Mat4 Ke = bending(m, s, i) + K_common;
-    if (tension) Ke += (w2 * Si - A) * em.ka1 + T * em.Bn;
-    sys.K.add_block(r, Ke);
-    if (gyroscopic) sys.D.add_block(r, G);
-    if (forced) {
-      const Vec4 fe = Si * f1 + f0;
-      for (int a = 0; a < 4; ++a)
-        if (r + a >= 0) sys.f[r + a] += fe[a];
-    }
-    T += rho * l * (w2 * (Si + 0.5 * l) - A);
+// Element i's rows: bending, geometric stiffness from its own inertia
+// (ka1, ka2) and from the axial force carried through its outer end.
+void add_element(const Model& m, const MeshStatus& s, const AxialForce& axial, const InstantTerms& t, int i,
+                 double S_i, System& sys) {
+  const ElementMatrices& em = m.em;
+  const int r = row_of(s, i);
+  Mat4 Ke = bending(m, s, i) + t.K_common;
+  if (t.tension) {
+    // physics.md: the end mass's axial force is in the consistent K_g only.
+    const double S_out = S_i + m.element_length;
+    const double carried = m.formulation == Formulation::paper ? axial.beam(S_out) : axial.total(S_out);
+    Ke += (axial.w2 * S_i - axial.A) * em.ka1 + carried * em.Bn;
   }
+  sys.K.add_block(r, Ke);
+  if (t.gyroscopic) sys.D.add_block(r, t.G);
+  if (t.forced) {
+    const Vec4 fe = S_i * t.f_per_S + t.f_fixed;
+    for (int a = 0; a < 4; ++a)
+      if (r + a >= 0) sys.f[r + a] += fe[a];
+  }
+}
 
-  if (me == 0.0) return;
-  const int iw = N - 2, is = N - 1;  // tip displacement and slope rows
+void add_segment(const Model& m, const Kinematics& k, const MeshStatus& s, const AxialForce& axial, System& sys) {
+  const SegmentTerms seg = free_segment(m, k, s.transition_free, axial);
+  for (int a = 0; a < 2; ++a) {
+    sys.f[a] += seg.f[a];
+    for (int b = 0; b < 2; ++b) sys.K(a, b) += seg.K(a, b), sys.D(a, b) += seg.D(a, b);
+  }
+}
+
+// The end mass's rows (physics.md section 4, eqs. 50-63).
+void add_end_mass(const Model& m, const Kinematics& k, System& sys) {
+  const double me = m.beam.end_mass;
+  const bool paper = m.formulation == Formulation::paper;
+  const double w = k.theta_dot, w2 = w * w, wd = k.theta_ddot, Sd = k.L.qd, Sdd = k.L.qdd;
+  const double Se = k.S + m.beam.length;  // tip position x1 [m]
+  const double g_perp = paper ? 0.0 : k.g_perp;
+  const int N = sys.size(), iw = N - 2, is = N - 1;  // tip displacement and slope rows
   sys.K(iw, iw) += -me * w2;
   sys.f[iw] += -me * wd * Se - me * (k.a_perp + 2.0 * w * Sd) + me * g_perp;
   if (!paper) return;
@@ -127,14 +139,32 @@ void assemble_dkf(const Model& m, const Kinematics& k, const MeshStatus& s, Syst
   sys.f[is] += me * Se * Sd * w + me * Sd * k.v_perp;
 }
 
+}  // namespace
+
+void assemble_dkf(const Model& m, const Kinematics& k, const MeshStatus& s, System& sys) {
+  const int N = s.active_dofs;
+  sys.K.reset(N);
+  sys.D.reset(N);
+  sys.f.head(N).setZero();
+  if (N == 0) return;
+  const AxialForce axial = axial_force(m, k);
+  const InstantTerms t = instant_terms(m, k, axial);
+  sys.has_D = t.gyroscopic || (m.segment && s.transition >= 0);
+  for (int i = first_element(s); i < m.beam.elements; ++i) {
+    if (is_segment(m, s, i))
+      add_segment(m, k, s, axial, sys);
+    else
+      add_element(m, s, axial, t, i, k.S + i * m.element_length, sys);
+  }
+  if (m.beam.end_mass != 0.0) add_end_mass(m, k, sys);
+}
+
 AxialLoad exit_axial_load(const Model& m, const Kinematics& k) {
   AxialLoad a;
-  const double w2 = k.theta_dot * k.theta_dot;
-  const bool paper = m.formulation == Formulation::paper;
-  const double A = k.L.qdd + k.a_par - (paper ? 0.0 : k.g_par);
-  const double L = k.L.q, Lh = m.hub.length, Se = Lh + L;
-  a.tip_part = m.beam.end_mass * (w2 * Se - A);
-  a.beam_part = m.beam.mass_per_length * (0.5 * w2 * (Se * Se - Lh * Lh) - A * L);
+  const AxialForce axial = axial_force(m, k);
+  const double L = k.L.q, exit = m.hub.length;
+  a.tip_part = axial.tip;
+  a.beam_part = axial.beam(exit);
   a.tension = a.tip_part + a.beam_part;
   // Euler loads of a cantilever: tip force pi^2 EI / (4 L^2), uniformly
   // distributed total 7.837 EI / L^2; Dunkerley combines the compressive parts.

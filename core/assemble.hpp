@@ -23,7 +23,8 @@ struct System {
   int size() const { return M.size(); }
 };
 
-// Mass matrix: constant for a given mesh status (both formulations).
+// Mass matrix for a mesh status; the free segment's part depends on its
+// free length eps, so with it M varies inside a segment (Dynamics re-assembles it).
 void assemble_mass(const Model& m, const MeshStatus& s, BandMatrix& M);
 
 // D, K, f at the instant `k` (M untouched).

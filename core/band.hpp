@@ -15,8 +15,7 @@ namespace slidelink {
 // Complex products written out: std::complex's operator* guards against
 // inf and NaN with a branch per product (and operator/ with a libgcc call)
 // that the solves here never need, since factor() rejects a pivot that is
-// not finite (radau9 on fig07, n = 256: the complex block solves went from
-// 18% of the run's time to 8%).
+// not finite (docs/performance-notes.md).
 inline std::complex<double> cmul(const std::complex<double>& a, const std::complex<double>& b) {
   return {a.real() * b.real() - a.imag() * b.imag(), a.real() * b.imag() + a.imag() * b.real()};
 }

@@ -54,6 +54,15 @@ Rule gauss_legendre(int n) {
 }
 }  // namespace
 
+QuadratureRule gauss_legendre_unit(int n) {
+  assert(n >= 1 && n <= 8);
+  const Rule r = gauss_legendre(n);
+  QuadratureRule q;
+  q.n = n;
+  for (int i = 0; i < n; ++i) q.x[i] = 0.5 * (r.x[i] + 1.0), q.w[i] = 0.5 * r.w[i];
+  return q;
+}
+
 ElementMatrices element_matrices(double rho, double EI, double l, int points) {
   assert(points >= 1 && points <= 8 && l > 0.0);
   const Rule r = gauss_legendre(points);

@@ -4,6 +4,7 @@
 // Local DOF order: [w_1, w'_1, w_2, w'_2]; x in [0, l].
 
 #include <Eigen/Core>
+#include <array>
 
 namespace slidelink {
 
@@ -15,6 +16,13 @@ using Mat2 = Eigen::Matrix2d;
 Vec4 hermite_N(double x, double l);    // [1, m, 1, m]
 Vec4 hermite_dN(double x, double l);   // [1/m, 1, 1/m, 1]
 Vec4 hermite_ddN(double x, double l);  // [1/m^2, 1/m, 1/m^2, 1/m]
+
+// Gauss-Legendre nodes and weights on [0, 1]: n points integrate degree 2n - 1 exactly.
+struct QuadratureRule {
+  int n = 0;
+  std::array<double, 8> x{}, w{};
+};
+QuadratureRule gauss_legendre_unit(int n);  // n in [1, 8]
 
 struct ElementMatrices {
   double l = 0.0;  // element length [m]

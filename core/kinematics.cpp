@@ -33,4 +33,14 @@ Kinematics arm_kinematics(const Model& m, double t) {
   return k;
 }
 
+AxialForce axial_force(const Model& m, const Kinematics& k) {
+  AxialForce a;
+  a.w2 = k.theta_dot * k.theta_dot;
+  a.A = k.L.qdd + k.a_par - (m.formulation == Formulation::paper ? 0.0 : k.g_par);
+  a.rho = m.beam.mass_per_length;
+  a.tip_x1 = k.S + m.beam.length;
+  a.tip = m.beam.end_mass * (a.w2 * a.tip_x1 - a.A);
+  return a;
+}
+
 }  // namespace slidelink

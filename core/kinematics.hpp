@@ -22,4 +22,23 @@ struct Kinematics {
 
 Kinematics arm_kinematics(const Model& m, double t);
 
+// The axial force law (physics.md section 4, K_g): the tension at hub-frame
+// position x1 from the axial inertia of everything outboard of it. The one
+// home of the law: the elements' geometric stiffness, the free segment's and
+// the buckling watch all read it.
+struct AxialForce {
+  double w2 = 0.0;      // theta_dot^2 [1/s^2]
+  double A = 0.0;       // S_ddot + a_par - g_par: axial acceleration less gravity [m/s^2]
+  double rho = 0.0;     // [kg/m]
+  double tip_x1 = 0.0;  // S_e = S + L_t, the tip's position [m]
+  double tip = 0.0;     // the end mass's part, m_e (theta_dot^2 S_e - A) [N]
+  // Carried by the beam beyond x1, its own distributed inertia [N].
+  double beam(double x1) const {
+    return rho * (0.5 * w2 * (tip_x1 * tip_x1 - x1 * x1) - A * (tip_x1 - x1));
+  }
+  double total(double x1) const { return tip + beam(x1); }  // [N]
+};
+// Gravity enters A in the consistent formulation only (paper's assumption 3).
+AxialForce axial_force(const Model& m, const Kinematics& k);
+
 }  // namespace slidelink

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <algorithm>
 #include <set>
 #include <type_traits>
 #include <sstream>
@@ -47,8 +48,11 @@ class Reader {
     seen_.insert(key);
     auto it = j_.find(key);
     if (it == j_.end()) {
-      if (required) throw LoadError(path(key), "required key is missing");
-      return nullptr;
+      if (!required) return nullptr;
+      // A misspelt required key is reported as itself, not as the key it was meant to be.
+      if (const std::string* typo = near_miss(key))
+        throw LoadError(path(*typo), "unknown key (did you mean \"" + key + "\"?)");
+      throw LoadError(path(key), "required key is missing");
     }
     return &*it;
   }
@@ -119,15 +123,6 @@ class Reader {
     const json* v = get(key, required);
     return Reader(v ? *v : empty, path(key));
   }
-  // Rejects unknown keys up front, so a typo is reported as itself rather
-  // than as the required key it was meant to be.
-  void allow(std::initializer_list<const char*> keys) const {
-    for (auto it = j_.begin(); it != j_.end(); ++it) {
-      bool known = false;
-      for (const char* k : keys) known = known || it.key() == k;
-      if (!known) throw LoadError(path(it.key()), "unknown key");
-    }
-  }
   void finish() const {
     for (auto it = j_.begin(); it != j_.end(); ++it)
       if (!seen_.count(it.key())) throw LoadError(path(it.key()), "unknown key");
@@ -140,6 +135,34 @@ class Reader {
   }
 
  private:
+  // The key not read so far that is closest to `key`, if it is a likely
+  // misspelling of it (one edit for short keys, two from five letters).
+  const std::string* near_miss(const std::string& key) const {
+    const std::size_t limit = key.size() >= 5 ? 2 : 1;
+    const std::string* best = nullptr;
+    std::size_t best_d = limit + 1;
+    for (auto it = j_.begin(); it != j_.end(); ++it) {
+      if (seen_.count(it.key())) continue;
+      const std::size_t d = edit_distance(it.key(), key);
+      if (d < best_d) best_d = d, best = &it.key();
+    }
+    return best;
+  }
+  // Optimal string alignment distance: insertions, deletions, substitutions
+  // and adjacent transpositions ("lenght") each count one.
+  static std::size_t edit_distance(const std::string& a, const std::string& b) {
+    if (a.size() > 64 || b.size() > 64) return 65;
+    std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
+    for (std::size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
+    for (std::size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i)
+      for (std::size_t j = 1; j <= b.size(); ++j) {
+        d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] != b[j - 1])});
+        if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+      }
+    return d[a.size()][b.size()];
+  }
+
   const json& j_;
   std::string path_;
   std::set<std::string> seen_;
@@ -154,11 +177,6 @@ Profile read_profile(Reader r) {
                                                     {"constant_rate", ProfileKind::constant_rate},
                                                     {"cycloidal", ProfileKind::cycloidal}};
   p.kind = r.choice("profile", kinds);
-  switch (p.kind) {
-    case ProfileKind::hold: r.allow({"profile", "start"}); break;
-    case ProfileKind::constant_rate: r.allow({"profile", "start", "rate"}); break;
-    case ProfileKind::cycloidal: r.allow({"profile", "start", "delta", "time", "begin"}); break;
-  }
   p.start = r.number("start");
   switch (p.kind) {
     case ProfileKind::hold: break;
@@ -245,8 +263,6 @@ void apply_overrides(json& j, const std::vector<std::string>& sets) {
 namespace {
 
 BeamDef read_beam(Reader b, Formulation form) {
-  b.allow({"length", "mass_per_length", "EI", "elements", "end_mass", "transition_element", "discretisation",
-           "modes"});
   BeamDef d;
   d.length = b.positive("length");
   d.mass_per_length = b.positive("mass_per_length");
@@ -271,7 +287,6 @@ BeamDef read_beam(Reader b, Formulation form) {
 }
 
 HubDef read_hub(Reader h) {
-  h.allow({"length", "mass", "inertia"});
   HubDef d;
   d.length = h.nonnegative("length");
   d.mass = h.nonnegative("mass", 0.0);
@@ -281,7 +296,6 @@ HubDef read_hub(Reader h) {
 }
 
 ArmDef read_arm(Reader a) {
-  a.allow({"shoulder_length", "shoulder_mass", "shoulder_inertia"});
   ArmDef d;
   d.shoulder_length = a.nonnegative("shoulder_length", 0.0);
   d.shoulder_mass = a.nonnegative("shoulder_mass", 0.0);
@@ -294,7 +308,6 @@ struct Joints {
   Profile theta1, theta2, slide;
 };
 Joints read_joints(Reader js) {
-  js.allow({"theta1", "theta2", "slide"});
   Joints d;
   if (js.has("theta1")) d.theta1 = read_profile(js.object("theta1"));
   if (js.has("theta2")) d.theta2 = read_profile(js.object("theta2"));
@@ -304,7 +317,6 @@ Joints read_joints(Reader js) {
 }
 
 double read_initial(Reader i) {
-  i.allow({"tip_deflection"});
   const double w0 = i.number("tip_deflection", 0.0);
   i.finish();
   return w0;
@@ -319,7 +331,6 @@ Eigen::Vector2d read_gravity(Reader& top) {
 }
 
 double read_output_interval(Reader o) {
-  o.allow({"interval"});
   const double dt = o.positive("interval", 0.01);
   o.finish();
   return dt;
@@ -327,8 +338,6 @@ double read_output_interval(Reader o) {
 
 // Resolves the defaults that depend on the element length l (case-format.md).
 SolverDef read_solver(Reader s, double l) {
-  s.allow({"method", "dt", "rtol", "atol", "rho_inf", "release_length", "quasi_static_length",
-           "quasi_static_deploy_length", "stage_solve", "stages", "h_min", "max_steps"});
   SolverDef sv;
   sv.method = s.choice("method", kMethodNames, sv.method);
   if (!has_integrator(sv.method))
@@ -374,8 +383,6 @@ void check_case(const CaseDef& c) {
 
 Model model_from_json(const json& j, const std::string& default_name) {
   Reader top(j, "");
-  top.allow({"name", "description", "beam", "hub", "arm", "joints", "initial", "gravity", "formulation",
-             "duration", "output", "solver"});
   // Read in the case file's order, so the first error reported is the first one met.
   std::string name = top.string("name", default_name);
   std::string description = top.string("description", "");

@@ -84,7 +84,7 @@ struct ArmDef {
 // Solver settings as the run uses them: the loader resolves every default
 // that depends on the mesh (case-format.md gives the case file's sentinels).
 struct SolverDef {
-  Method method = Method::radau9;  // default chosen by bench/work_precision (docs/work-precision.md)
+  Method method = Method::radau9;  // default chosen by bench/work_precision (docs/performance-notes.md)
   double dt = 1e-3;        // generalized-alpha step; initial step hint of the adaptive methods [s]
   double rtol = 1e-6;      // relative tolerance of the adaptive methods
   double atol = 1e-9;      // absolute tolerance of the adaptive methods [m, rad]
@@ -98,7 +98,7 @@ struct SolverDef {
   // while L does not grow. [m]
   double quasi_static_length = 0.0;
   // The same while the free length grows (a node just released); shorter by
-  // default, for the reasons measured in docs/work-precision.md. [m]
+  // default, for the reasons measured in docs/performance-notes.md. [m]
   double quasi_static_deploy_length = 0.0;
   StageSolve stage_solve = StageSolve::transformed;  // radau5 / radau9
   int stages = 5;                // spectral: Radau IIA stages (odd; order 2 stages - 1)

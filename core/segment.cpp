@@ -1,30 +1,30 @@
 #include "core/segment.hpp"
 
-#include <array>
+#include "core/element.hpp"
 
 namespace slidelink {
 
 namespace {
 
-// 5-point Gauss-Legendre on [0, 1].
-constexpr std::array<double, 5> kX = {0.04691007703066800, 0.23076534494715845, 0.5,
-                                      0.76923465505284155, 0.95308992296933200};
-constexpr std::array<double, 5> kW = {0.11846344252809454, 0.23931433524968324, 0.28444444444444444,
-                                      0.23931433524968324, 0.11846344252809454};
-
-// Outer-node Hermite functions on [0, eps] at s = xi / eps, and P = dN/deps + dN/dxi.
+// Outer-node Hermite functions (core/element.hpp) on [0, eps] at s = xi / eps,
+// and P = dN/deps + dN/dxi = (1 - s) dN/dxi + (0, N_2 / eps).
 struct Shape {
   Eigen::Vector2d N, dN, ddN, P;
 };
 Shape shape(double s, double eps) {
-  const double n3 = 3 * s * s - 2 * s * s * s, d3 = 6 * s - 6 * s * s, dd3 = 6 - 12 * s;
-  const double n4 = s * s * s - s * s, d4 = 3 * s * s - 2 * s, dd4 = 6 * s - 2;
+  const double xi = s * eps;
   Shape h;
-  h.N = {n3, eps * n4};
-  h.dN = {d3 / eps, d4};
-  h.ddN = {dd3 / (eps * eps), dd4 / eps};
-  h.P = {(1 - s) * d3 / eps, n4 + (1 - s) * d4};
+  h.N = hermite_N(xi, eps).tail<2>();
+  h.dN = hermite_dN(xi, eps).tail<2>();
+  h.ddN = hermite_ddN(xi, eps).tail<2>();
+  h.P = (1 - s) * h.dN + Eigen::Vector2d(0.0, h.N[1] / eps);
   return h;
+}
+
+// Exact for every integrand below (polynomials of degree <= 8 in s).
+const QuadratureRule& rule() {
+  static const QuadratureRule r = gauss_legendre_unit(5);
+  return r;
 }
 
 // d/deps of integrals whose entries scale as eps^(base + p_i + p_j), p = (0, 1):
@@ -43,9 +43,10 @@ Eigen::Vector2d ddeps(const Eigen::Vector2d& q, double base, double eps) {
 
 Mat2 free_segment_mass(const Model& m, double eps) {
   Mat2 M = Mat2::Zero();
-  for (int g = 0; g < 5; ++g) {
-    const Shape h = shape(kX[g], eps);
-    M += kW[g] * eps * m.beam.mass_per_length * h.N * h.N.transpose();
+  const QuadratureRule& q = rule();
+  for (int g = 0; g < q.n; ++g) {
+    const Shape h = shape(q.x[g], eps);
+    M += q.w[g] * eps * m.beam.mass_per_length * h.N * h.N.transpose();
   }
   return M;
 }
@@ -53,25 +54,25 @@ Mat2 free_segment_mass(const Model& m, double eps) {
 double free_segment_kinetic_energy(const Model& m, double eps, const Eigen::Vector2d& q,
                                    const Eigen::Vector2d& qd, double V) {
   double E = 0.0;
-  for (int g = 0; g < 5; ++g) {
-    const Shape h = shape(kX[g], eps);
+  const QuadratureRule& r = rule();
+  for (int g = 0; g < r.n; ++g) {
+    const Shape h = shape(r.x[g], eps);
     const double u_dot = h.N.dot(qd) + V * h.P.dot(q);
-    E += 0.5 * kW[g] * eps * m.beam.mass_per_length * u_dot * u_dot;
+    E += 0.5 * r.w[g] * eps * m.beam.mass_per_length * u_dot * u_dot;
   }
   return E;
 }
 
-SegmentTerms free_segment(const Model& m, const Kinematics& k, double eps, double T_out) {
+SegmentTerms free_segment(const Model& m, const Kinematics& k, double eps, const AxialForce& axial) {
   const double rho = m.beam.mass_per_length, EI = m.beam.EI, Lh = m.hub.length;
   const double V = k.L.qd, Vd = k.L.qdd, w = k.theta_dot, w2 = w * w, wd = k.theta_ddot;
-  const double A = Vd + k.a_par - k.g_par;  // axial acceleration less gravity [m/s^2]
   Mat2 Me = Mat2::Zero(), Pm = Mat2::Zero(), Pp = Mat2::Zero(), Ke = Mat2::Zero(), Kg = Mat2::Zero();
   Eigen::Vector2d ae = Eigen::Vector2d::Zero(), ee = ae, bP = ae, dP = ae;
-  for (int g = 0; g < 5; ++g) {
-    const double s = kX[g], xi = s * eps, wt = kW[g] * eps;
+  const QuadratureRule& r = rule();
+  for (int g = 0; g < r.n; ++g) {
+    const double s = r.x[g], xi = s * eps, wt = r.w[g] * eps;
     const Shape h = shape(s, eps);
-    // Axial force at xi: outboard load plus the segment's own inertia beyond xi.
-    const double T = T_out + rho * ((w2 * Lh - A) * (eps - xi) + 0.5 * w2 * (eps * eps - xi * xi));
+    const double T = axial.total(Lh + xi);  // the end mass, the elements beyond and the segment beyond xi
     Me += wt * rho * h.N * h.N.transpose();
     Pm += wt * rho * h.N * h.P.transpose();
     Pp += wt * rho * h.P * h.P.transpose();

@@ -30,9 +30,8 @@ struct SegmentTerms {
   Eigen::Vector2d f;  // generalized force [N, N m]
 };
 
-// eps: free length [m]; T_out: axial force carried from outboard of the
-// segment (elements beyond, end mass) [N].
-SegmentTerms free_segment(const Model& m, const Kinematics& k, double eps, double T_out);
+// eps: free length [m]; axial: the axial force law at this instant.
+SegmentTerms free_segment(const Model& m, const Kinematics& k, double eps, const AxialForce& axial);
 
 // Mass alone (for the per-segment mass matrix and modal analysis).
 Mat2 free_segment_mass(const Model& m, double eps);

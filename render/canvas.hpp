@@ -41,7 +41,7 @@ class Canvas {
   // ImGui window), call ImGui:: window functions for overlays, then end().
   // `panel` (x0, y0, x1, y1 in px, may be empty) is pre-filled with
   // `panel_colour` by a scissored clear: a large opaque rectangle through the
-  // blended, textured ImGui path costs llvmpipe ~2 ms per frame.
+  // blended, textured ImGui path is slow on llvmpipe (docs/performance-notes.md).
   ImDrawList* begin(Rgba background, const float* panel = nullptr, Rgba panel_colour = {});
   // Rasterises the frame and copies it into `out` (resized if needed). Alpha
   // is not meaningful (the writers use RGB only).

@@ -70,7 +70,7 @@ class TeeSink final : public FrameSink {
 };
 
 struct Mp4Options {
-  std::string preset = "superfast";  // x264 speed preset (measured: 1.3 ms/frame faster than veryfast at 720p)
+  std::string preset = "superfast";  // x264 speed preset (docs/performance-notes.md)
   int crf = 20;                     // x264 constant rate factor (lower = better)
   int threads = 0;                  // x264 threads, 0 = automatic
 };

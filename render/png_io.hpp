@@ -1,6 +1,6 @@
 #pragma once
 // PNG files through libpng. Writing uses the fast settings (zlib level 1, no
-// row filter: ~7 ms per 720p frame against 33-41 ms at libpng's defaults).
+// row filter: docs/performance-notes.md).
 
 #include <string>
 

@@ -213,8 +213,6 @@ void SceneRenderer::draw(Canvas& canvas, std::size_t k, Image& out) const {
 }
 
 void SceneRenderer::draw_overlay(Canvas& canvas, std::size_t k) const {
-  const Model& m = run_.model;
-  const FrameState& f = run_.frames[k];
   const float fs = canvas.font_px();
   ImGui::SetNextWindowPos(ImVec2(0, 0));
   ImGui::SetNextWindowSize(ImVec2(panel_w_, static_cast<float>(height_)));
@@ -228,6 +226,20 @@ void SceneRenderer::draw_overlay(Canvas& canvas, std::size_t k) const {
                                  ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoInputs |
                                  ImGuiWindowFlags_NoFocusOnAppearing | ImGuiWindowFlags_NoNav;
   ImGui::Begin("##slidelink_panel", nullptr, flags);
+  panel_status(canvas, k);
+  ImGui::Separator();
+  panel_legend(k);
+  ImGui::Separator();
+  panel_tip_chart(fs, k);
+  ImGui::End();
+  ImGui::PopStyleColor(2);
+  ImGui::PopStyleVar(3);
+}
+
+// Title and the state of frame k.
+void SceneRenderer::panel_status(Canvas& canvas, std::size_t k) const {
+  const Model& m = run_.model;
+  const FrameState& f = run_.frames[k];
   ImGui::PushFont(canvas.title_font());
   ImGui::TextUnformatted(title_.c_str());
   ImGui::PopFont();
@@ -248,9 +260,11 @@ void SceneRenderer::draw_overlay(Canvas& canvas, std::size_t k) const {
               f.kin.theta2.q * 180.0 / M_PI);
   ImGui::TextUnformatted(mag_text_.c_str());
   ImGui::Text("%d elements, %s formulation", m.beam.elements, to_string(m.formulation));
-  ImGui::Separator();
+}
 
-  // Legend: only what this case has.
+// Legend: only what this case has.
+void SceneRenderer::panel_legend(std::size_t k) const {
+  const Model& m = run_.model;
   ImDrawList* wl = ImGui::GetWindowDrawList();
   auto swatch = [&](Rgba c, const char* label, bool dot = false) {
     const ImVec2 p = ImGui::GetCursorScreenPos();
@@ -263,23 +277,26 @@ void SceneRenderer::draw_overlay(Canvas& canvas, std::size_t k) const {
     ImGui::SameLine();
     ImGui::TextUnformatted(label);
   };
-  if (m.beam.elements > 1 || f.mesh.first_active > 1) swatch(palette::frozen, "frozen (inside the hub)");
+  if (m.beam.elements > 1 || run_.frames[k].mesh.first_active > 1) swatch(palette::frozen, "frozen (inside the hub)");
   swatch(palette::transition, "transition element");
   swatch(palette::free_a, "free elements");
   swatch(palette::node_free, "nodes", true);
   swatch(palette::hub, "hub sleeve");
   if (m.beam.end_mass > 0.0) swatch(palette::end_mass, "end mass", true);
   if (opt_.trace) swatch(palette::trace, "tip path");
-  ImGui::Separator();
+}
 
-  // Strip chart of the tip deflection so far, on the whole run's axes.
+// Strip chart of the tip deflection up to frame k, on the whole run's axes.
+void SceneRenderer::panel_tip_chart(float fs, std::size_t k) const {
+  const double duration = run_.model.duration;
+  ImDrawList* wl = ImGui::GetWindowDrawList();
   ImGui::TextUnformatted("tip deflection [mm]");
   const ImVec2 p0 = ImGui::GetCursorScreenPos();
   const float cw = ImGui::GetContentRegionAvail().x;
   const float ch = std::max(2.0f * fs, std::min(ImGui::GetContentRegionAvail().y - 1.6f * fs, 12.0f * fs));
   const ImVec2 p1(p0.x + cw, p0.y + ch);
   wl->AddRect(p0, p1, IM_COL32(90, 96, 108, 255));
-  const double T = std::max(m.duration, 1e-9);
+  const double T = std::max(duration, 1e-9);
   auto px = [&](std::size_t j) {
     const float x = p0.x + cw * static_cast<float>(run_.frames[j].t / T);
     const float y = p1.y - ch * (tip_mm_[j] - tip_mm_lo_) / (tip_mm_hi_ - tip_mm_lo_);
@@ -297,10 +314,7 @@ void SceneRenderer::draw_overlay(Canvas& canvas, std::size_t k) const {
   std::snprintf(lab, sizeof lab, "%+.2f", tip_mm_lo_);
   wl->AddText(ImVec2(p0.x + 3, p1.y - fs - 1), IM_COL32(150, 156, 168, 255), lab);
   ImGui::Dummy(ImVec2(cw, ch));
-  ImGui::Text("0 .. %.2f s", m.duration);
-  ImGui::End();
-  ImGui::PopStyleColor(2);
-  ImGui::PopStyleVar(3);
+  ImGui::Text("0 .. %.2f s", duration);
 }
 
 }  // namespace slidelink::render

@@ -61,6 +61,9 @@ class SceneRenderer {
  private:
   void draw_beam(ImDrawList* dl, const FrameState& f) const;
   void draw_overlay(Canvas& canvas, std::size_t k) const;
+  void panel_status(Canvas& canvas, std::size_t k) const;
+  void panel_legend(std::size_t k) const;
+  void panel_tip_chart(float fs, std::size_t k) const;
 
   const RunRecord& run_;
   int width_, height_;

@@ -5,8 +5,8 @@
 namespace slidelink::render {
 
 // RGBA (full range) -> yuv420p, BT.709 matrix, limited range (Y 16-235, C
-// 16-240), chroma from the 2x2 mean. Fixed point Q16; ~4x faster than
-// libswscale's generic unscaled path here, and exactly the tagged conversion.
+// 16-240), chroma from the 2x2 mean. Fixed point Q16; faster than
+// libswscale's generic unscaled path (docs/performance-notes.md), and exactly the tagged conversion.
 void rgba_to_yuv420p_bt709(const std::uint8_t* rgba, int w, int h, std::uint8_t* py, int sy, std::uint8_t* pu,
                            int su, std::uint8_t* pv, int sv) {
   constexpr int yr = 11966, yg = 40254, yb = 4064;     // 219/255 * (0.2126, 0.7152, 0.0722) * 2^16

@@ -96,6 +96,17 @@ TEST_CASE("--set overrides scalars by dotted path, creating optional objects") {
   CHECK_THROWS_AS(apply_overrides(k, {"novalue"}), LoadError);
   apply_overrides(k, {"beam.lenght=3"});
   CHECK_THROWS_WITH_AS(model_from_json(k), "beam.lenght: unknown key", LoadError);
+  // A required key misspelt is reported as the misspelling, with the key it was meant to be.
+  json t = test::paper_case();
+  t["beam"].erase("length");
+  t["beam"]["lenght"] = 3.6;
+  CHECK_THROWS_WITH_AS(model_from_json(t), "beam.lenght: unknown key (did you mean \"length\"?)", LoadError);
+  t["beam"].erase("lenght");
+  CHECK_THROWS_WITH_AS(model_from_json(t), "beam.length: required key is missing", LoadError);
+  json e = test::paper_case();
+  e["beam"].erase("EI");
+  e["beam"]["EJ"] = 756.65;
+  CHECK_THROWS_WITH_AS(model_from_json(e), "beam.EJ: unknown key (did you mean \"EI\"?)", LoadError);
 }
 
 TEST_CASE("malformed JSON and unreadable files fail at load") {

@@ -234,8 +234,8 @@ RunResult simulate(const Model& m, double interval, const Observer& observe) {
     ++res.stats.segments;
     while (st.t < t_end) {
       // Steps land on the sample times too: the samples are then step ends
-      // (order 2s - 1), not the collocation polynomial (order s + 1), at
-      // ~5% more steps on the paper cases.
+      // (order 2s - 1), not the collocation polynomial (order s + 1), for a
+      // few more steps (docs/performance-notes.md).
       const double t_stop = next < n_samples ? std::min(t_end, next * interval) : t_end;
       const double left = t_stop - st.t;
       // Land on the segment end: stretch a step that would leave a sliver.
