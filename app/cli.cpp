@@ -2,15 +2,21 @@
 #include <cstdio>
 
 #include "app/commands.hpp"
+#ifdef SLIDELINK_HAVE_SUNDIALS
+#include "sundials/cvode_integrator.hpp"
+#endif
 
 namespace slidelink::app {
 
 int run_cli(int argc, char** argv) {
+#ifdef SLIDELINK_HAVE_SUNDIALS
+  register_sundials_integrators();  // before any case is loaded: the loader checks solver.method
+#endif
   CLI::App app{"slidelink: finite element simulation of a flexible link sliding through a "
                "prismatic joint on a planar arm (Al-Bedoor & Khulief 1997)"};
   app.require_subcommand(1);
   int exit_code = slidelink::app::ok;
-  slidelink::app::register_converge_commands(app, exit_code);  // first: also registers the CVODE integrators
+  slidelink::app::register_converge_commands(app, exit_code);
   slidelink::app::register_core_commands(app, exit_code);
 #ifdef SLIDELINK_HAVE_RENDER
   slidelink::app::register_render_commands(app, exit_code);

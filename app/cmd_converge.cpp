@@ -1,6 +1,4 @@
 // converge, estimate: converged references and error estimates (issue 4).
-// Also the start-up registration of the optional CVODE integrators, so that
-// every command (run --set solver.method=cvode_bdf, ...) can use them.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -12,9 +10,6 @@
 #include "core/atomic_file.hpp"
 #include "core/convergence.hpp"
 #include "core/load.hpp"
-#ifdef SLIDELINK_HAVE_SUNDIALS
-#include "sundials/cvode_integrator.hpp"
-#endif
 
 namespace slidelink::app {
 
@@ -209,9 +204,6 @@ int estimate(const std::string& path, const std::vector<std::string>& sets) {
 }  // namespace
 
 void register_converge_commands(CLI::App& app, int& exit_code) {
-#ifdef SLIDELINK_HAVE_SUNDIALS
-  register_sundials_integrators();  // before any case is loaded: the loader checks solver.method
-#endif
   auto a = std::make_shared<ConvergeArgs>();
   CLI::App* c = app.add_subcommand(
       "converge", "mesh convergence: tip-deflection error of each n against the finest, observed order, "

@@ -30,17 +30,13 @@ constexpr double d1 = -12715105075.0 / 11282082432.0, d3 = 87487479700.0 / 32700
 class Dopri5 final : public Integrator {
  public:
   explicit Dopri5(const Model& m)
-      : m_(m), dyn_(m), k_(Eigen::MatrixXd::Zero(2 * m.dofs, 7)),
+      : Integrator(m), k_(Eigen::MatrixXd::Zero(2 * m.dofs, 7)),
         rc_(Eigen::MatrixXd::Zero(2 * m.dofs, 5)), y0_(Eigen::VectorXd::Zero(2 * m.dofs)),
         y1_(y0_), ys_(y0_) {}
 
   StepOutcome begin_segment(const State& s, double t_end) override {
-    t_ = s.t;
-    t_end_ = t_end;
-    if (!dyn_.begin_segment(s.mesh)) return {false, "singular mass matrix"};
-    N_ = dyn_.size();
-    const int off = dyn_.offset();
-    for (int i = 0; i < N_; ++i) y0_[i] = s.q[off + i], y0_[N_ + i] = s.qd[off + i];
+    if (StepOutcome o = start_segment(s, t_end); !o.ok) return o;
+    load(s, y0_.data(), y0_.data() + N_);
     if (N_ > 0) {
       rhs(t_, y0_.data(), k_.col(0).data());  // FSAL restarts at an event
       if (h_ <= 0.0) h_ = initial_step();
@@ -49,15 +45,15 @@ class Dopri5 final : public Integrator {
   }
 
   StepOutcome step(State& s) override {
-    const int off = dyn_.offset(), n2 = 2 * N_;
+    const int n2 = 2 * N_;
     if (N_ == 0) {
-      pass_empty_segment(s, t_, t_end_, t0_, h_last_);
+      pass_empty_segment(s);
       return {};
     }
     const SolverDef& sv = m_.solver;
     for (;;) {
       double h = 0.0;
-      if (std::string why = trial_step(sv, t_, t_end_, h_, h); !why.empty()) return {false, why};
+      if (std::string why = trial_step(h_, h); !why.empty()) return {false, why};
       auto K = [&](int j) { return k_.col(j).data(); };
       stage(h, {a21}, ys_);
       rhs(t_ + c2 * h, ys_.data(), K(1));
@@ -96,17 +92,11 @@ class Dopri5 final : public Integrator {
           rc_(i, 4) = h * (d1 * k_(i, 0) + d3 * k_(i, 2) + d4 * k_(i, 3) + d5 * k_(i, 4) +
                            d6 * k_(i, 5) + d7 * k_(i, 6));
         }
-        t0_ = t_;
-        h_last_ = h;
-        t_ = (h == t_end_ - t_) ? t_end_ : t_ + h;
         y0_.head(n2) = y1_.head(n2);
         k_.col(0).head(n2) = k_.col(6).head(n2);
         // A step cut short by the segment end may shrink the proposal, not grow it.
         if (h >= h_ || h / fac < h_) h_ = h / fac;
-        for (int i = 0; i < N_; ++i) s.q[off + i] = y0_[i], s.qd[off + i] = y0_[N_ + i];
-        s.t = t_;
-        dyn_.reconstruct(s.t, s.q, s.qd);
-        record_step(h);
+        accept_step(step_end(h), h, y0_.data(), y0_.data() + N_, s);
         return {};
       }
       ++stats_.rejected;
@@ -115,15 +105,13 @@ class Dopri5 final : public Integrator {
   }
 
   void interpolate(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd) override {
-    q.setZero();
-    qd.setZero();
-    const int off = dyn_.offset();
     const double th = h_last_ > 0.0 ? (t - t0_) / h_last_ : 1.0, th1 = 1.0 - th;
-    for (int i = 0; i < 2 * N_; ++i) {
-      const double y = rc_(i, 0) + th * (rc_(i, 1) + th1 * (rc_(i, 2) + th * (rc_(i, 3) + th1 * rc_(i, 4))));
-      if (i < N_) q[off + i] = y; else qd[off + i - N_] = y;
-    }
-    dyn_.reconstruct(t, q, qd);
+    write_output(t, q, qd, [&](double* qo, double* vo) {
+      for (int i = 0; i < 2 * N_; ++i) {
+        const double y = rc_(i, 0) + th * (rc_(i, 1) + th1 * (rc_(i, 2) + th * (rc_(i, 3) + th1 * rc_(i, 4))));
+        (i < N_ ? qo[i] : vo[i - N_]) = y;
+      }
+    });
   }
 
  private:
@@ -140,11 +128,8 @@ class Dopri5 final : public Integrator {
 
   // out = [v; M^{-1}(f - D v - K q)] at time t (profiles -> assemble -> solve)
   void rhs(double t, const double* y, double* out) {
-    dyn_.assemble_at(t);
+    dyn_.first_order_rhs(t, y, out);
     ++stats_.rhs_evals;
-    for (int i = 0; i < N_; ++i) out[i] = y[N_ + i];
-    dyn_.residual(y, y + N_, out + N_);
-    dyn_.solve_mass(out + N_);
   }
 
   // Hairer's starting step: from the sizes of y, y' and an Euler estimate of y''.
@@ -174,13 +159,11 @@ class Dopri5 final : public Integrator {
     return std::min(100.0 * h, h1);
   }
 
-  const Model& m_;
-  Dynamics dyn_;
   Eigen::MatrixXd k_;   // 2N x 7 stage derivatives [m/s, rad/s, m/s^2, rad/s^2]
   Eigen::MatrixXd rc_;  // 2N x 5 dense-output coefficients of the last step
-  Eigen::VectorXd y0_, y1_, ys_;  // 2N: step start, step end, stage state
-  int N_ = 0;
-  double t_ = 0, t_end_ = 0, t0_ = 0, h_ = 0, h_last_ = 0, facold_ = 1e-4;
+  Eigen::VectorXd y0_, y1_, ys_;  // 2N: [q; v] at t_, the trial step's end, a stage [m, rad, m/s, rad/s]
+  double h_ = 0;          // the next step's proposal [s]
+  double facold_ = 1e-4;  // the last accepted step's error (step-size controller)
 };
 
 }  // namespace

@@ -12,7 +12,7 @@ namespace {
 class GeneralizedAlpha final : public Integrator {
  public:
   explicit GeneralizedAlpha(const Model& m)
-      : m_(m), dyn_(m), S_(m.dofs), a_(Eigen::VectorXd::Zero(m.dofs)),
+      : Integrator(m), S_(m.dofs), a_(Eigen::VectorXd::Zero(m.dofs)),
         q0_(a_), v0_(a_), a0_(a_), q1_(a_), v1_(a_), rhs_(a_), tmp_(a_), vs_(a_) {
     const double r = m.solver.rho_inf;
     am_ = (2.0 * r - 1.0) / (r + 1.0);
@@ -22,36 +22,30 @@ class GeneralizedAlpha final : public Integrator {
   }
 
   StepOutcome begin_segment(const State& s, double t_end) override {
-    t_end_ = t_end;
-    if (!dyn_.begin_segment(s.mesh)) return {false, "singular mass matrix"};
-    const int N = dyn_.size(), off = dyn_.offset();
+    if (StepOutcome o = start_segment(s, t_end); !o.ok) return o;
+    load(s, q1_.data(), v1_.data());  // the state the first step starts from
     // Equal steps that land exactly on the segment end.
     const double span = t_end - s.t;
     const long steps = std::max(1L, static_cast<long>(std::ceil(span / m_.solver.dt - 1e-9)));
     h_ = span / static_cast<double>(steps);
     // Restart from the true acceleration of the new segment.
-    if (N > 0) {
-      dyn_.assemble_at(s.t);
+    if (N_ > 0) {
+      dyn_.assemble_at(t_);
       ++stats_.rhs_evals;
-      dyn_.residual(s.q.data() + off, s.qd.data() + off, a_.data());
+      dyn_.residual(q1_.data(), v1_.data(), a_.data());
       dyn_.solve_mass(a_.data());
     }
     return {};
   }
 
   StepOutcome step(State& s) override {
-    const int N = dyn_.size(), off = dyn_.offset();
-    double h = std::min(h_, t_end_ - s.t);
-    if (t_end_ - (s.t + h) < 1e-9 * h) h = t_end_ - s.t;  // land exactly
-    t0_ = s.t;
-    h_last_ = h;
-    double* d = s.q.data() + off;
-    double* v = s.qd.data() + off;
-    for (int i = 0; i < N; ++i) q0_[i] = d[i], v0_[i] = v[i], a0_[i] = a_[i];
+    const int N = N_;
+    const double h = cut_to_segment_end(t_, h_);
+    q0_.head(N) = q1_.head(N), v0_.head(N) = v1_.head(N), a0_.head(N) = a_.head(N);
 
     if (N > 0) {
       // profiles -> assemble at t_{n+1-alpha_f}
-      dyn_.assemble_at(s.t + (1.0 - af_) * h, /*factor_mass=*/false);
+      dyn_.assemble_at(t_ + (1.0 - af_) * h, /*factor_mass=*/false);
       ++stats_.rhs_evals;
       const System& sys = dyn_.system();
       // solve: [(1-am) M + (1-af) gamma h D + (1-af) beta h^2 K] a1 = rhs
@@ -62,8 +56,8 @@ class GeneralizedAlpha final : public Integrator {
           S_(i, j) = cM * sys.M(i, j) + cK * sys.K(i, j) + (sys.has_D ? cD * sys.D(i, j) : 0.0);
       // Predicted displacement and velocity at t_{n+1-af} without the a1 part.
       for (int i = 0; i < N; ++i) {
-        tmp_[i] = d[i] + (1.0 - af_) * (h * v[i] + h * h * (0.5 - beta_) * a_[i]);  // d*
-        vs_[i] = v[i] + (1.0 - af_) * h * (1.0 - gamma_) * a_[i];                   // v*
+        tmp_[i] = q0_[i] + (1.0 - af_) * (h * v0_[i] + h * h * (0.5 - beta_) * a_[i]);  // d*
+        vs_[i] = v0_[i] + (1.0 - af_) * h * (1.0 - gamma_) * a_[i];                     // v*
       }
       dyn_.residual(tmp_.data(), vs_.data(), rhs_.data());  // f - D v* - K d*
       sys.M.multiply(a_.data(), tmp_.data());
@@ -73,43 +67,36 @@ class GeneralizedAlpha final : public Integrator {
       // integrate: Newmark updates with the new acceleration
       for (int i = 0; i < N; ++i) {
         const double a1 = rhs_[i];
-        d[i] += h * v[i] + h * h * ((0.5 - beta_) * a_[i] + beta_ * a1);
-        v[i] += h * ((1.0 - gamma_) * a_[i] + gamma_ * a1);
+        q1_[i] = q0_[i] + (h * v0_[i] + h * h * ((0.5 - beta_) * a_[i] + beta_ * a1));
+        v1_[i] = v0_[i] + h * ((1.0 - gamma_) * a_[i] + gamma_ * a1);
         a_[i] = a1;
-        q1_[i] = d[i], v1_[i] = v[i];
       }
     }
-    s.t = (h == t_end_ - t0_) ? t_end_ : t0_ + h;
-    dyn_.reconstruct(s.t, s.q, s.qd);
-    record_step(h);
+    accept_step(step_end(h), h, q1_.data(), v1_.data(), s);
     return {};
   }
 
   void interpolate(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd) override {
     // Cubic Hermite on (q, v) for q and on (v, a) for v: third order, above the method's second.
-    const int N = dyn_.size(), off = dyn_.offset();
-    q.setZero();
-    qd.setZero();
     const double h = h_last_, th = h > 0.0 ? (t - t0_) / h : 1.0;
     const double h00 = (1 + 2 * th) * (1 - th) * (1 - th), h10 = th * (1 - th) * (1 - th);
     const double h01 = th * th * (3 - 2 * th), h11 = th * th * (th - 1);
-    for (int i = 0; i < N; ++i) {
-      q[off + i] = h00 * q0_[i] + h10 * h * v0_[i] + h01 * q1_[i] + h11 * h * v1_[i];
-      qd[off + i] = h00 * v0_[i] + h10 * h * a0_[i] + h01 * v1_[i] + h11 * h * a_[i];
-    }
-    dyn_.reconstruct(t, q, qd);
+    write_output(t, q, qd, [&](double* qo, double* vo) {
+      for (int i = 0; i < N_; ++i) {
+        qo[i] = h00 * q0_[i] + h10 * h * v0_[i] + h01 * q1_[i] + h11 * h * v1_[i];
+        vo[i] = h00 * v0_[i] + h10 * h * a0_[i] + h01 * v1_[i] + h11 * h * a_[i];
+      }
+    });
   }
 
  private:
-  const Model& m_;
-  Dynamics dyn_;
-  BandMatrix S_;              // effective matrix, N x N
+  BandMatrix S_;              // N x N effective matrix [kg ...]
   Eigen::VectorXd a_;         // N: algorithmic acceleration at the step end [m/s^2 ...]
-  Eigen::VectorXd q0_, v0_, a0_;  // N: step start, for dense output
-  Eigen::VectorXd q1_, v1_;       // N: step end, for dense output
+  Eigen::VectorXd q0_, v0_, a0_;  // N: step start [m, m/s, m/s^2 ...]
+  Eigen::VectorXd q1_, v1_;       // N: step end (the state at t_) [m, m/s ...]
   Eigen::VectorXd rhs_, tmp_, vs_;  // N scratch
-  double am_ = 0, af_ = 0, gamma_ = 0.5, beta_ = 0.25;
-  double h_ = 0, h_last_ = 0, t0_ = 0, t_end_ = 0;
+  double am_ = 0, af_ = 0, gamma_ = 0.5, beta_ = 0.25;  // the method's parameters from rho_inf
+  double h_ = 0;              // the segment's step [s]
 };
 
 }  // namespace

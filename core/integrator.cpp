@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
+#include <vector>
 
 namespace slidelink {
 
@@ -13,14 +14,47 @@ std::unique_ptr<Integrator> make_radau5(const Model& m);
 std::unique_ptr<Integrator> make_radau9(const Model& m);
 
 namespace {
-IntegratorFactory& factory_of(Method method) {
-  static IntegratorFactory table[6] = {make_generalized_alpha, make_dopri5, nullptr, nullptr, make_radau5,
-                                       make_radau9};
-  return table[static_cast<int>(method)];
+
+// core's own methods; null for the library baselines, which are registered.
+IntegratorFactory core_factory(Method method) {
+  switch (method) {
+    case Method::generalized_alpha: return make_generalized_alpha;
+    case Method::dopri5: return make_dopri5;
+    case Method::radau5: return make_radau5;
+    case Method::radau9: return make_radau9;
+    case Method::cvode_bdf:
+    case Method::cvode_adams: return nullptr;
+  }
+  return nullptr;
 }
+
+struct Registration {
+  Method method;
+  IntegratorFactory make;
+};
+std::vector<Registration>& registry() {
+  static std::vector<Registration> r;
+  return r;
+}
+
+IntegratorFactory factory_of(Method method) {
+  if (IntegratorFactory f = core_factory(method)) return f;
+  for (const Registration& r : registry())
+    if (r.method == method) return r.make;
+  return nullptr;
+}
+
 }  // namespace
 
-void register_integrator(Method method, IntegratorFactory factory) { factory_of(method) = factory; }
+void register_integrator(Method method, IntegratorFactory factory) {
+  if (core_factory(method)) return;
+  for (Registration& r : registry())
+    if (r.method == method) {
+      r.make = factory;
+      return;
+    }
+  registry().push_back({method, factory});
+}
 bool has_integrator(Method method) { return factory_of(method) != nullptr; }
 
 std::unique_ptr<Integrator> make_integrator(const Model& m) {
@@ -29,16 +63,45 @@ std::unique_ptr<Integrator> make_integrator(const Model& m) {
                            " is not available in this build");
 }
 
-std::string Integrator::trial_step(const SolverDef& sv, double t, double t_end, double h_prop, double& h) const {
-  h = std::min(h_prop, t_end - t);
-  if (t_end - (t + h) < 1e-9 * h) h = t_end - t;  // land exactly on the segment end
-  if (h < sv.h_min * std::max(1.0, std::abs(t)) && t_end - t > h) {
+StepOutcome Integrator::start_segment(const State& s, double t_end) {
+  t_ = s.t;
+  t_end_ = t_end;
+  if (!dyn_.begin_segment(s.mesh)) return {false, "singular mass matrix"};
+  N_ = dyn_.size();
+  return {};
+}
+
+void Integrator::load(const State& s, double* q, double* v) const {
+  const int off = dyn_.offset();
+  for (int i = 0; i < N_; ++i) q[i] = s.q[off + i], v[i] = s.qd[off + i];
+}
+
+double Integrator::cut_to_segment_end(double t, double h_prop) const {
+  double h = std::min(h_prop, t_end_ - t);
+  if (t_end_ - (t + h) < 1e-9 * h) h = t_end_ - t;  // land exactly on the segment end
+  return h;
+}
+
+std::string Integrator::trial_step(double h_prop, double& h) const {
+  const SolverDef& sv = m_.solver;
+  h = cut_to_segment_end(t_, h_prop);
+  if (h < sv.h_min * std::max(1.0, std::abs(t_)) && t_end_ - t_ > h) {
     char buf[128];
     std::snprintf(buf, sizeof buf, "step-size collapse (h = %.3g s < h_min)", h);
     return buf;
   }
   if (stats_.steps + stats_.rejected >= sv.max_steps) return "step limit reached";
   return {};
+}
+
+void Integrator::accept_step(double t_new, double h, const double* q, const double* v, State& s) {
+  t0_ = t_;
+  h_last_ = h;
+  t_ = s.t = t_new;
+  const int off = dyn_.offset();
+  for (int i = 0; i < N_; ++i) s.q[off + i] = q[i], s.qd[off + i] = v[i];
+  dyn_.reconstruct(s.t, s.q, s.qd);
+  record_step(h);
 }
 
 std::string check_state(const Model& m, const State& s) {
@@ -107,6 +170,14 @@ void Dynamics::condense() {
     red_.f[a] -= df[a];
     for (int b = 0; b < 2; ++b) red_.K(a, b) -= dK(a, b);
   }
+}
+
+void Dynamics::first_order_rhs(double t, const double* y, double* ydot) {
+  assemble_at(t);
+  const int N = size();
+  for (int i = 0; i < N; ++i) ydot[i] = y[N + i];
+  residual(y, y + N, ydot + N);
+  solve_mass(ydot + N);
 }
 
 void Dynamics::reconstruct(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd) {

@@ -17,51 +17,6 @@ struct StepOutcome {
   std::string cause;  // set only on failure
 };
 
-class Integrator {
- public:
-  virtual ~Integrator() = default;
-  // Starts a segment ending at t_end from s (its mesh status already set).
-  virtual StepOutcome begin_segment(const State& s, double t_end) = 0;
-  // One accepted step, never past t_end.
-  virtual StepOutcome step(State& s) = 0;
-  // Dense output inside the last accepted step: full-size q, qd (2(n+1)).
-  // Not const: a quasi-static node is reconstructed at t.
-  virtual void interpolate(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd) = 0;
-  const RunStats& stats() const { return stats_; }
-
- protected:
-  RunStats stats_;
-  // The next trial step of an adaptive method from t: the proposal h_prop cut
-  // to land exactly on the segment end t_end. Empty cause, or the failure
-  // (step-size collapse below solver.h_min, the solver.max_steps limit).
-  std::string trial_step(const SolverDef& sv, double t, double t_end, double h_prop, double& h) const;
-  // A segment with no integrated DOFs (the whole beam inside the hub): one
-  // step to its end; t0 and h_last describe it for interpolate().
-  void pass_empty_segment(State& s, double& t, double t_end, double& t0, double& h_last) {
-    t0 = t;
-    h_last = t_end - t;
-    t = s.t = t_end;
-    record_step(h_last);
-  }
-  void record_step(double h) {
-    ++stats_.steps;
-    stats_.h_min = stats_.steps == 1 ? h : std::min(stats_.h_min, h);
-    stats_.h_max = std::max(stats_.h_max, h);
-  }
-};
-
-// The integrator the model's solver.method names. Methods implemented outside
-// core (library baselines) register a factory first; an unregistered method
-// throws std::runtime_error.
-std::unique_ptr<Integrator> make_integrator(const Model& m);
-using IntegratorFactory = std::unique_ptr<Integrator> (*)(const Model&);
-void register_integrator(Method method, IntegratorFactory factory);
-bool has_integrator(Method method);
-
-// Checks a state after a step: NaN/Inf and blow-up (|w| beyond L_t, far
-// outside linear beam theory). Empty string when healthy.
-std::string check_state(const Model& m, const State& s);
-
 // The equations of one segment, shared by the integrators: the system the
 // integrators see. With a quasi-static transition node (MeshStatus::
 // quasi_static) its two DOFs are condensed out: the integrators step only the
@@ -79,6 +34,9 @@ class Dynamics {
   void residual(const double* q, const double* v, double* r) const;
   // a = M^{-1} r in place.
   void solve_mass(double* r) const { Mf_.solve(r); }
+  // The first-order form at time t (assembles there): y = [q; v] and
+  // ydot = [v; M^{-1}(f - D v - K q)], each 2 size().
+  void first_order_rhs(double t, const double* y, double* ydot);
   // Fills the condensed node of full-size q, qd from the rest at time t
   // (assembles at t); no-op without condensation.
   void reconstruct(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd);
@@ -107,5 +65,86 @@ class Dynamics {
   Eigen::Vector2d y_ = Eigen::Vector2d::Zero();  // [m, rad]
   mutable Eigen::VectorXd tmp_ = Eigen::VectorXd::Zero(m_.dofs);  // N scratch
 };
+
+// The interface simulate() drives, and the per-segment workspace every method
+// shares: the segment's equations (Dynamics), its time span, the last
+// accepted step, the run's statistics, and the copies between the full-size
+// State and the integrated DOFs (copy in at begin_segment, copy out and
+// reconstruct the quasi-static node on accepting a step and on dense output).
+// A method adds only its own arrays and its step.
+class Integrator {
+ public:
+  virtual ~Integrator() = default;
+  // Starts a segment ending at t_end from s (its mesh status already set).
+  virtual StepOutcome begin_segment(const State& s, double t_end) = 0;
+  // One accepted step, never past t_end.
+  virtual StepOutcome step(State& s) = 0;
+  // Dense output inside the last accepted step: full-size q, qd (2(n+1)).
+  // Not const: a quasi-static node is reconstructed at t.
+  virtual void interpolate(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd) = 0;
+  const RunStats& stats() const { return stats_; }
+
+ protected:
+  explicit Integrator(const Model& m) : m_(m), dyn_(m) {}
+
+  // begin_segment's common part: the segment [s.t, t_end], M assembled and
+  // factored for s.mesh, N_ set. Copy the state in with load().
+  StepOutcome start_segment(const State& s, double t_end);
+  // The integrated DOFs of s into q and v (N_ each).
+  void load(const State& s, double* q, double* v) const;
+  // The next trial step of an adaptive method from t_: the proposal h_prop
+  // cut to land exactly on t_end_. Empty cause, or the failure (step-size
+  // collapse below solver.h_min, the solver.max_steps limit).
+  std::string trial_step(double h_prop, double& h) const;
+  // h_prop cut to land exactly on the segment end (no limits checked).
+  double cut_to_segment_end(double t, double h_prop) const;
+  // Where an accepted step of size h from t_ ends: exactly t_end_ when it was cut to it.
+  double step_end(double h) const { return h == t_end_ - t_ ? t_end_ : t_ + h; }
+  // Accepts the step [t_, t_new] of size h: q, v (N_ each, the state at
+  // t_new) go to s with the condensed node reconstructed, and the step is counted.
+  void accept_step(double t_new, double h, const double* q, const double* v, State& s);
+  // A segment with no integrated DOFs (the whole beam inside the hub): one
+  // step to its end.
+  void pass_empty_segment(State& s) { accept_step(t_end_, t_end_ - t_, nullptr, nullptr, s); }
+  // Dense output: q, qd zeroed, fill(q, v) writes the N_ integrated DOFs
+  // (pointers to their first entries), then the condensed node is
+  // reconstructed at t.
+  template <class Fill>
+  void write_output(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd, Fill&& fill) {
+    q.setZero();
+    qd.setZero();
+    const int off = dyn_.offset();
+    fill(q.data() + off, qd.data() + off);
+    dyn_.reconstruct(t, q, qd);
+  }
+  void record_step(double h) {
+    ++stats_.steps;
+    stats_.h_min = stats_.steps == 1 ? h : std::min(stats_.h_min, h);
+    stats_.h_max = std::max(stats_.h_max, h);
+  }
+
+  const Model& m_;
+  Dynamics dyn_;       // the segment's equations
+  RunStats stats_;
+  int N_ = 0;          // integrated DOFs of the segment
+  double t_ = 0.0;     // time reached [s]
+  double t_end_ = 0.0; // segment end [s]
+  double t0_ = 0.0;    // start of the last accepted step [s]
+  double h_last_ = 0.0;  // its size [s]
+};
+
+// The integrator the model's solver.method names. Methods implemented outside
+// core (library baselines, sundials/) are added by an explicit
+// register_integrator call at start-up (register_sundials_integrators());
+// an unregistered method throws std::runtime_error.
+std::unique_ptr<Integrator> make_integrator(const Model& m);
+using IntegratorFactory = std::unique_ptr<Integrator> (*)(const Model&);
+// Idempotent; core's own methods cannot be replaced.
+void register_integrator(Method method, IntegratorFactory factory);
+bool has_integrator(Method method);
+
+// Checks a state after a step: NaN/Inf and blow-up (|w| beyond L_t, far
+// outside linear beam theory). Empty string when healthy.
+std::string check_state(const Model& m, const State& s);
 
 }  // namespace slidelink

@@ -9,6 +9,8 @@
 #include <Eigen/Dense>
 #include <Eigen/Eigenvalues>
 
+#include "core/band.hpp"
+
 namespace slidelink {
 
 // Radau IIA with S stages: the tableau, its eigen-decomposition and the
@@ -16,15 +18,41 @@ namespace slidelink {
 // where it is cheap).
 template <int S>
 struct Tableau {
-  static constexpr int K = (S + 1) / 2;  // blocks: one real eigenvalue, then one per conjugate pair
+  static constexpr int blocks = (S + 1) / 2;  // transformed blocks: one real eigenvalue, then one per conjugate pair
   double c[S];
   double a[S][S];   // Radau matrix
   double a2[S][S];  // a^2
   double u1;        // the real eigenvalue of a^-1 (RADAU5's u1 = 1 / gamma0)
   double dd[S];     // RADAU5's error weights on the stage increments Z_i
-  std::complex<double> lam[K];      // eigenvalues of a: [0] real, then one of each pair (Im < 0, so Im mu > 0)
-  std::complex<double> V[S][K];     // the matching eigenvectors (column 0 real)
-  std::complex<double> Vi[K][S];    // the matching rows of V^-1 (row 0 real)
+  std::complex<double> lam[blocks];      // eigenvalues of a: [0] real, then one of each pair (Im < 0, so Im mu > 0)
+  std::complex<double> V[S][blocks];     // the matching eigenvectors (column 0 real)
+  std::complex<double> Vi[blocks][S];    // the matching rows of V^-1 (row 0 real)
+
+  // Stage s's sums over the stage accelerations A[0..S): dq = (a^2 A)_s, dv = (a A)_s.
+  void stage_sums(int s, const double* A, double& dq, double& dv) const {
+    dq = 0.0, dv = 0.0;
+    for (int j = 0; j < S; ++j) dq += a2[s][j] * A[j], dv += a[s][j] * A[j];
+  }
+  // Into the transformed blocks, one DOF: w = (V^-1 r)_0, wc[k] = (V^-1 r)_k
+  // (k >= 1), with r_s at r[s * stride].
+  void to_blocks(const double* r, int stride, double& w, std::complex<double>* wc) const {
+    w = 0.0;
+    for (int s = 0; s < S; ++s) w += Vi[0][s].real() * r[s * stride];
+    for (int k = 1; k < blocks; ++k) {
+      std::complex<double> c = 0.0;
+      for (int s = 0; s < S; ++s) c += Vi[k][s] * r[s * stride];
+      wc[k] = c;
+    }
+  }
+  // Back from the blocks, one DOF: d_s = (V x)_s for the real block's x and
+  // the complex blocks' xc[k] (k >= 1; their conjugates give the factor 2).
+  void from_blocks(double x, const std::complex<double>* xc, double* d) const {
+    for (int s = 0; s < S; ++s) {
+      double v = V[s][0].real() * x;
+      for (int k = 1; k < blocks; ++k) v += 2.0 * real_of_product(V[s][k], xc[k]);
+      d[s] = v;
+    }
+  }
 
   Tableau() {
     using LD = long double;
@@ -79,11 +107,11 @@ struct Tableau {
       if (std::abs(Vf(r, real_k)) > std::abs(Vf(big, real_k))) big = r;
     Vf.col(real_k) /= Vf(big, real_k) / std::abs(Vf(big, real_k));
     const Eigen::Matrix<std::complex<double>, S, S> Vinv = Vf.inverse();
-    int sel[K], n = 0;
+    int sel[blocks], n = 0;
     sel[n++] = real_k;
     for (int k = 0; k < S; ++k)
       if (ev(k).imag() < -1e-12) sel[n++] = k;
-    for (int k = 0; k < K; ++k) {
+    for (int k = 0; k < blocks; ++k) {
       lam[k] = ev(sel[k]);
       for (int s = 0; s < S; ++s) V[s][k] = Vf(s, sel[k]), Vi[k][s] = Vinv(sel[k], s);
     }

@@ -26,7 +26,7 @@ target_link_libraries(slidelink_sundials
   PRIVATE ${SUNDIALS_CVODE_LIB} ${SUNDIALS_NVECSERIAL_LIB})
 target_compile_definitions(slidelink_sundials INTERFACE SLIDELINK_HAVE_SUNDIALS)
 
-# The executable registers cvode_bdf/cvode_adams at start-up (app/cmd_converge.cpp).
+# The executable registers cvode_bdf/cvode_adams at start-up (run_cli, app/cli.cpp).
 if(TARGET slidelink)
   target_link_libraries(slidelink PRIVATE slidelink_sundials)
 endif()

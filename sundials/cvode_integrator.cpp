@@ -110,7 +110,7 @@ SUNLinearSolver new_linear_solver(SUNContext ctx, BandNewtonSolver* solver) {
 
 class Cvode final : public Integrator {
  public:
-  Cvode(const Model& m, bool bdf) : m_(m), dyn_(m), bdf_(bdf), newton_(m.dofs) {
+  Cvode(const Model& m, bool bdf) : Integrator(m), bdf_(bdf), newton_(m.dofs) {
     if (SUNContext_Create(nullptr, &ctx_) != 0) ctx_ = nullptr;
   }
   ~Cvode() override {
@@ -122,19 +122,15 @@ class Cvode final : public Integrator {
 
   StepOutcome begin_segment(const State& s, double t_end) override {
     if (!ctx_) return {false, "SUNContext_Create failed"};
-    t_ = s.t;
-    t_end_ = t_end;
-    if (!dyn_.begin_segment(s.mesh)) return {false, "singular mass matrix"};
-    N_ = dyn_.size();
+    if (StepOutcome o = start_segment(s, t_end); !o.ok) return o;
     if (N_ == 0) return {};
-    const int off = dyn_.offset();
     if (2 * N_ != n2_) {
       release();
       n2_ = 2 * N_;
       y_ = N_VNew_Serial(n2_, ctx_);
       dky_ = N_VNew_Serial(n2_, ctx_);
       if (!y_ || !dky_) return {false, "CVODE: N_VNew_Serial failed"};
-      copy_in(s, off);
+      load(s, N_VGetArrayPointer(y_), N_VGetArrayPointer(y_) + N_);
       mem_ = CVodeCreate(bdf_ ? CV_BDF : CV_ADAMS, ctx_);
       if (!mem_) return {false, "CVODE: CVodeCreate failed"};
       A_ = new_jacobian_matrix(ctx_, m_.dofs);
@@ -149,7 +145,7 @@ class Cvode final : public Integrator {
           CVodeSetMaxNumSteps(mem_, -1) != CV_SUCCESS)  // our own limit: solver.max_steps
         return {false, "CVODE set-up failed: " + err_};
     } else {
-      copy_in(s, off);
+      load(s, N_VGetArrayPointer(y_), N_VGetArrayPointer(y_) + N_);
       bank_counters();  // CVodeReInit zeroes CVODE's counters
       if (CVodeReInit(mem_, s.t, y_) != CV_SUCCESS) return {false, "CVodeReInit failed: " + err_};
     }
@@ -159,8 +155,7 @@ class Cvode final : public Integrator {
 
   StepOutcome step(State& s) override {
     if (N_ == 0) {
-      record_step(t_end_ - t_);
-      t_ = s.t = t_end_;
+      pass_empty_segment(s);
       return {};
     }
     if (stats_.steps + stats_.rejected >= m_.solver.max_steps) return {false, "step limit reached"};
@@ -169,14 +164,9 @@ class Cvode final : public Integrator {
     const int flag = CVode(mem_, t_end_, y_, &tret, CV_ONE_STEP);
     if (flag < 0)
       return {false, std::string("CVODE ") + CVodeGetReturnFlagName(flag) + (err_.empty() ? "" : ": " + err_)};
-    const double t_prev = t_;
-    t_ = (flag == CV_TSTOP_RETURN || tret >= t_end_) ? t_end_ : tret;
-    const int off = dyn_.offset();
+    const double t_new = (flag == CV_TSTOP_RETURN || tret >= t_end_) ? t_end_ : tret;
     const double* y = N_VGetArrayPointer(y_);
-    for (int i = 0; i < N_; ++i) s.q[off + i] = y[i], s.qd[off + i] = y[N_ + i];
-    s.t = t_;
-    dyn_.reconstruct(s.t, s.q, s.qd);
-    record_step(t_ - t_prev);
+    accept_step(t_new, t_new - t_, y, y + N_, s);
     long rejected = 0, evals = 0;
     counters(rejected, evals);
     stats_.rejected = base_rejected_ + rejected;
@@ -185,25 +175,18 @@ class Cvode final : public Integrator {
   }
 
   void interpolate(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd) override {
-    q.setZero();
-    qd.setZero();
-    if (N_ == 0) return;
-    if (CVodeGetDky(mem_, std::min(t, t_), 0, dky_) != CV_SUCCESS) {
+    if (N_ > 0 && CVodeGetDky(mem_, std::min(t, t_), 0, dky_) != CV_SUCCESS) {
       q.setConstant(std::nan(""));  // outside the last step: a caller bug, made visible
+      qd.setZero();
       return;
     }
-    const int off = dyn_.offset();
-    const double* y = N_VGetArrayPointer(dky_);
-    for (int i = 0; i < N_; ++i) q[off + i] = y[i], qd[off + i] = y[N_ + i];
-    dyn_.reconstruct(t, q, qd);
+    write_output(t, q, qd, [&](double* qo, double* vo) {
+      const double* y = N_ > 0 ? N_VGetArrayPointer(dky_) : nullptr;
+      for (int i = 0; i < N_; ++i) qo[i] = y[i], vo[i] = y[N_ + i];
+    });
   }
 
  private:
-  void copy_in(const State& s, int off) {
-    double* y = N_VGetArrayPointer(y_);
-    for (int i = 0; i < N_; ++i) y[i] = s.q[off + i], y[N_ + i] = s.qd[off + i];
-  }
-
   // Rejected steps (error test and Newton failures) and assemblies (rhs and
   // Jacobian evaluations) of the current CVODE instance.
   void counters(long& rejected, long& evals) const {
@@ -238,14 +221,7 @@ class Cvode final : public Integrator {
 
   // y' = [v; M^{-1}(f - D v - K q)] at time t.
   static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
-    auto* self = static_cast<Cvode*>(user);
-    const int N = self->N_;
-    const double* Y = N_VGetArrayPointer(y);
-    double* F = N_VGetArrayPointer(ydot);
-    self->dyn_.assemble_at(t);
-    for (int i = 0; i < N; ++i) F[i] = Y[N + i];
-    self->dyn_.residual(Y, Y + N, F + N);
-    self->dyn_.solve_mass(F + N);
+    static_cast<Cvode*>(user)->dyn_.first_order_rhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
     return 0;
   }
 
@@ -268,8 +244,6 @@ class Cvode final : public Integrator {
     self->err_ = std::string(function ? function : "") + ": " + (msg ? msg : "");
   }
 
-  const Model& m_;
-  Dynamics dyn_;
   bool bdf_;
   SUNContext ctx_ = nullptr;
   void* mem_ = nullptr;
@@ -279,8 +253,7 @@ class Cvode final : public Integrator {
   SUNLinearSolver LS_ = nullptr;  // direct, wraps newton_
   BandNewtonSolver newton_;       // LU of the last Newton matrix CVODE set up
   std::string err_;               // last CVODE error message
-  int N_ = 0, n2_ = 0;
-  double t_ = 0, t_end_ = 0;      // [s]
+  int n2_ = 0;                    // size of the SUNDIALS objects (2 N_ when created)
   long base_rejected_ = 0, base_evals_ = 0;  // counters of freed or re-initialised CVODE instances
 };
 

@@ -18,7 +18,7 @@
 // with a dense solver, at band cost. Both BDF and Adams use Newton with it.
 // (A SUNLINEARSOLVER_MATRIX_EMBEDDED solver would need no SUNMatrix, but
 // CVODE 6 never calls its setup and resets the convergence-rate estimate every
-// step, costing ~0.6 extra Newton iterations per step.)
+// step, which costs extra Newton iterations: docs/integrators.md.)
 // Tolerances: solver.rtol and solver.atol (scalar, on q and v alike, as
 // dopri5). Each mesh segment re-initialises CVODE (CVodeReInit, or a new CVODE
 // instance when the active size changes); steps are CV_ONE_STEP with the
