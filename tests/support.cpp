@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 
 
 namespace slidelink::test {
@@ -24,6 +25,11 @@ double max_diff(const std::vector<double>& a, const std::vector<double>& b) {
   double d = 0;
   for (size_t i = 0; i < std::min(a.size(), b.size()); ++i) d = std::max(d, std::abs(a[i] - b[i]));
   return d;
+}
+
+nlohmann::json read_case(const std::string& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in);
 }
 
 std::string repo_path(const std::string& rel) { return std::string(SLIDELINK_SOURCE_DIR) + "/" + rel; }

@@ -27,6 +27,9 @@ inline nlohmann::json held_case(double L) {
   return j;
 }
 
+// A case file's JSON (for variants --set cannot express, such as gravity).
+nlohmann::json read_case(const std::string& path);
+
 inline Model model_of(nlohmann::json j, const std::vector<std::string>& sets = {}) {
   apply_overrides(j, sets);
   return model_from_json(j);

@@ -78,7 +78,9 @@ TEST_CASE("estimate_errors on fig04 (n = 4, dt = 1e-3): time estimate within a f
           "rtol 1e-10, discretisation estimate within a factor 2 of the error against n = 64") {
   const std::string path = test::repo_path("cases/fig04_deploy.json");
   const Model m = load_case(path, {"solver.method=generalized_alpha", "solver.dt=1e-3"});
+  const double cpu0 = cpu_ms();
   const ErrorEstimate e = estimate_errors(m);
+  const double cpu = cpu_ms() - cpu0;
   REQUIRE(e.ok);
   INFO(describe(e));
   const TipTrace run = tip_trace(m, m.output_interval);
@@ -94,5 +96,12 @@ TEST_CASE("estimate_errors on fig04 (n = 4, dt = 1e-3): time estimate within a f
   CHECK(e.time_max < t_true * 3);
   CHECK(e.space_max > s_true / 2);
   CHECK(e.space_max < s_true * 2);
-  CHECK(e.estimate_cpu_ms > 0.0);
+  // The reported CPU times are the call's own: the run and the extra runs
+  // take all of it, and the extra runs (2n, 4n, the tighter time run) cost
+  // several runs.
+  INFO("CPU: run " << e.run_cpu_ms << " ms, extra runs " << e.estimate_cpu_ms << " ms, the call " << cpu << " ms");
+  CHECK(e.run_cpu_ms + e.estimate_cpu_ms <= cpu * 1.0001 + 0.01);
+  CHECK(e.run_cpu_ms + e.estimate_cpu_ms > 0.9 * cpu);
+  CHECK(e.estimate_cpu_ms > 1.0 * e.run_cpu_ms);
+  CHECK(e.estimate_cpu_ms < 100.0 * e.run_cpu_ms);
 }

@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <map>
+#include <memory>
 
 #include "core/integrator.hpp"
 #include "tests/support.hpp"
@@ -15,6 +17,8 @@ long allocation_count();
 }
 
 TEST_CASE("deploying and rotating beam: n = 4, 8, 16, 32 approach n = 64 monotonically (n=32 within 0.1% of peak)") {
+  // Measured max error / peak at n = 4, 8, 16, 32: paper 3.9e-2, 1.0e-2,
+  // 2.2e-3, 4.8e-4; consistent 3.4e-2, 8.3e-3, 1.6e-3, 3.5e-4.
   for (std::string form : {"paper", "consistent"}) {
     const Model ref_m = test::model_of(test::paper_case(),
                                        {"formulation=" + form, "beam.elements=64", "solver.method=generalized_alpha", "solver.dt=2e-4",
@@ -40,17 +44,30 @@ TEST_CASE("deploying and rotating beam: n = 4, 8, 16, 32 approach n = 64 monoton
 }
 
 TEST_CASE("generalized-alpha and dopri5 agree on every paper case") {
-  // Tolerance on max |tip difference| / peak, measured with the default
-  // quasi-static transition rule (eps < 0.05 l, 0.005 l while deploying):
-  // 2.5e-3 (measured up to 3.6e-4: the generalized-alpha time error at
-  // dt = 1e-4 right after a release), 7e-3 for constant-speed retraction
-  // (measured 5.9e-3; a node enters the hub at full speed; 2% without the rule).
+  // Max |tip difference| / peak, generalized-alpha at dt = 1e-4 against
+  // dopri5 at rtol 1e-8, with the default quasi-static transition rule
+  // (eps < 0.05 l, 0.005 l while deploying). Measured (doctest -s): fig04
+  // 3.1e-4, fig05 5.9e-3, fig06 1.8e-5, fig07 3.6e-4, fig08 2.2e-3, fig10
+  // 2.5e-5, fig10 end mass 1.9e-6, fig11 6.9e-7, fig11 end mass 4.5e-7, fig13
+  // 4.3e-5, fig13 end mass 3.7e-6, fig14 2.5e-6, fig14 end mass 1.0e-6. The
+  // largest are the generalized-alpha time error right after a release and,
+  // for constant-speed retraction (fig05, fig08), a node entering the hub at
+  // full speed: fig05 keeps its bound below the 2% it had without the rule.
+  const std::map<std::string, double> tol = {
+      {"fig04_deploy", 1e-3},           {"fig05_retract", 1e-2},
+      {"fig06_deploy_endmass", 1e-4},   {"fig07_deploy_rotate", 1.5e-3},
+      {"fig08_retract_rotate", 7e-3},   {"fig10_config1_forward", 1e-4},
+      {"fig10_config1_forward_endmass", 1e-5}, {"fig11_config1_reverse", 5e-6},
+      {"fig11_config1_reverse_endmass", 3e-6}, {"fig13_config2_forward", 2e-4},
+      {"fig13_config2_forward_endmass", 2e-5}, {"fig14_config2_reverse", 1e-5},
+      {"fig14_config2_reverse_endmass", 5e-6}};
   namespace fs = std::filesystem;
   int cases = 0;
   for (const auto& e : fs::directory_iterator(test::repo_path("cases"))) {
     if (e.path().extension() != ".json") continue;
     const std::string name = e.path().stem().string();
-    const bool retract_const = name == "fig05_retract" || name == "fig08_retract_rotate";
+    INFO(name);
+    REQUIRE(tol.count(name) == 1);  // a new case needs its measured bound here
     const Model ga = load_case(e.path().string(), {"solver.method=generalized_alpha", "solver.dt=1e-4"});
     const Model dp = load_case(e.path().string(), {"solver.method=dopri5", "solver.rtol=1e-8", "solver.atol=1e-11"});
     const test::Trace a = test::run_trace(ga), b = test::run_trace(dp);
@@ -59,7 +76,7 @@ TEST_CASE("generalized-alpha and dopri5 agree on every paper case") {
     REQUIRE(a.tip.size() == b.tip.size());
     const double rel = test::max_diff(a.tip, b.tip) / b.peak();
     INFO(name << ": max difference / peak = " << rel);
-    CHECK(rel < (retract_const ? 7e-3 : 2.5e-3));
+    CHECK(rel < tol.at(name));
     ++cases;
   }
   CHECK(cases == 13);
@@ -87,7 +104,24 @@ TEST_CASE("determinism: two runs give bit-identical traces") {
   }
 }
 
+TEST_CASE("the allocation counter sees Eigen's heap (std::malloc) and operator new") {
+  // The counter's own check: a no-allocation test with a counter that misses
+  // Eigen's allocations would pass whatever the step loop does.
+  const long before = test::allocation_count();
+  Eigen::VectorXd v(64);
+  v.setOnes();
+  const long eigen_allocs = test::allocation_count() - before;
+  auto p = std::make_unique<double[]>(64);
+  const long new_allocs = test::allocation_count() - before - eigen_allocs;
+  CHECK(v.sum() + p[0] == 64.0);
+  CHECK(eigen_allocs == 1);
+  CHECK(new_allocs == 1);
+}
+
 TEST_CASE("the step loop does not allocate") {
+  // Every core integrator, both formulations, a case with segments of every
+  // kind (quasi-static, free segment, end of motion); 200 steps and their
+  // dense output, counted through malloc (tests/alloc_counter.cpp).
   for (std::string method : {"generalized_alpha", "dopri5", "radau5", "radau9"})
     for (std::string form : {"paper", "consistent"}) {
       const Model m = load_case(test::repo_path("cases/fig13_config2_forward_endmass.json"),
@@ -110,17 +144,72 @@ TEST_CASE("the step loop does not allocate") {
     }
 }
 
-TEST_CASE("numerical failure is detected, reported with its time, and stops the run") {
-  // A beam pulled far beyond its buckling load by axial deceleration blows up.
-  const Model m = test::model_of(test::held_case(3.0), {"formulation=consistent", "beam.elements=8", "duration=5",
-                                                        "initial.tip_deflection=0.01", "beam.end_mass=50",
-                                                        "solver.method=dopri5"});
-  Model bad = m;
-  bad.gravity = {-2000.0, 0.0};  // 200 g along the beam, toward the hub: compressive
-  const test::Trace tr = test::run_trace(bad);
-  CHECK_FALSE(tr.result.ok);
+namespace {
+// The time T in a failure message "... at t = T s" (-1 without one).
+double failure_time(const std::string& failure) {
+  const size_t at = failure.rfind("at t = ");
+  return at == std::string::npos ? -1.0 : std::stod(failure.substr(at + 7));
+}
+}  // namespace
+
+TEST_CASE("numerical failure: a step-size collapse and the step limit are reported as numerical, with cause and time, and stop the run") {
+  // fig04 without the quasi-static rule: right after the first release the
+  // transition stiffness EI/eps^3 puts an eigenvalue near 1e6 rad/s on the
+  // mesh, and dopri5's stable step falls below h_min = 1e-5 s. The axial load
+  // of a deploying beam stays far below buckling: numerics, not physics.
+  const std::string path = test::repo_path("cases/fig04_deploy.json");
+  struct Failing {
+    std::vector<std::string> sets;
+    std::string cause;
+  };
+  const Failing runs[] = {
+      {{"solver.method=dopri5", "solver.quasi_static_length=0", "solver.h_min=1e-5"}, "step-size collapse (h = "},
+      {{"solver.method=radau9", "solver.max_steps=50"}, "step limit reached"},
+      {{"solver.method=dopri5", "solver.max_steps=50"}, "step limit reached"},
+  };
+  for (const Failing& f : runs) {
+    const Model m = load_case(path, f.sets);
+    REQUIRE(!m.mesh_events.empty());
+    const test::Trace tr = test::run_trace(m);
+    INFO(f.sets[0] << " " << f.sets[1] << ": " << tr.result.failure);
+    CHECK_FALSE(tr.result.ok);
+    CHECK_FALSE(tr.result.physical);
+    CHECK(tr.result.failure.find("numerical failure (axial load stayed below buckling: ratio ") == 0);
+    CHECK(tr.result.failure.find("): " + f.cause) != std::string::npos);
+    CHECK(tr.result.buckling_ratio < 1.0);
+    CHECK(failure_time(tr.result.failure) == doctest::Approx(tr.result.t_end).epsilon(1e-8));
+    CHECK(tr.result.t_end < m.duration);
+    // The collapse comes with the first release: the first step of the
+    // segment it starts (measured t = 0.003 s, the event itself); 50 steps
+    // reach 0.011 s (dopri5) and 0.064 s (radau9).
+    if (f.cause.find("collapse") != std::string::npos) {
+      CHECK(tr.result.t_end >= m.mesh_events.front());
+      CHECK(tr.result.t_end < m.mesh_events.front() + 1e-3);
+    } else {
+      CHECK(tr.result.t_end > 1e-3);
+      CHECK(tr.result.t_end < 0.2);
+    }
+    REQUIRE(!tr.t.empty());
+    CHECK(tr.t.back() <= tr.result.t_end);  // no samples past the failure
+    for (double w : tr.tip) CHECK(std::isfinite(w));
+  }
+}
+
+TEST_CASE("physical instability: compression far beyond buckling is reported as physical, with the load and time, and stops the run") {
+  // 200 g along the beam toward the hub on a 50 kg end mass: the axial load
+  // is many times the buckling load and the linear beam blows up.
+  nlohmann::json j = test::held_case(3.0);
+  j["gravity"] = {-2000.0, 0.0};
+  const Model m = test::model_of(j, {"formulation=consistent", "beam.elements=8", "duration=5",
+                                     "initial.tip_deflection=0.01", "beam.end_mass=50", "solver.method=dopri5"});
+  const test::Trace tr = test::run_trace(m);
   INFO("failure: " << tr.result.failure);
-  CHECK(tr.result.failure.find("at t = ") != std::string::npos);
+  CHECK_FALSE(tr.result.ok);
+  CHECK(tr.result.physical);
+  CHECK(tr.result.failure.find("physical instability: axial compression ") == 0);
+  CHECK(tr.result.failure.find("exceeded the buckling load") != std::string::npos);
+  CHECK(tr.result.buckling_ratio > 1.0);
+  CHECK(failure_time(tr.result.failure) == doctest::Approx(tr.result.t_end).epsilon(1e-8));
   CHECK(tr.result.t_end < 5.0);
   for (double w : tr.tip) CHECK(std::isfinite(w));
 }

@@ -11,7 +11,12 @@
 
 using namespace slidelink;
 
-TEST_CASE("fixed length, fixed hub: energy is conserved (gen-alpha rho_inf=1: rel 1e-9, dopri5: rel 1e-6)") {
+TEST_CASE("fixed length, fixed hub: energy is conserved (gen-alpha rho_inf=1: rel 1e-13, dopri5 rtol 1e-10: rel 2e-11 .. 3e-10)") {
+  // Max |E / E(0) - 1| over 2 s. Measured: generalized-alpha 4.7e-15 ..
+  // 8.8e-15 (round-off); dopri5 paper 7.1e-11 (L = 1.8), 2.8e-11 (2.0),
+  // consistent 7.1e-11, 2.8e-12.
+  const std::map<std::string, double> dopri_tol = {
+      {"paper 1.8", 3e-10}, {"paper 2", 1.5e-10}, {"consistent 1.8", 3e-10}, {"consistent 2", 2e-11}};
   for (std::string form : {"paper", "consistent"})
     for (double L : {1.8, 2.0}) {
       for (std::string method : {"generalized_alpha", "dopri5"}) {
@@ -25,7 +30,7 @@ TEST_CASE("fixed length, fixed hub: energy is conserved (gen-alpha rho_inf=1: re
         double drift = 0;
         for (double e : tr.energy) drift = std::max(drift, std::abs(e / tr.energy.front() - 1));
         INFO(form << " L=" << L << " " << method << " drift " << drift);
-        CHECK(drift < (method == "dopri5" ? 1e-6 : 1e-9));
+        CHECK(drift < (method == "dopri5" ? dopri_tol.at(form + (L == 2.0 ? " 2" : " 1.8")) : 1e-13));
       }
     }
 }
@@ -55,9 +60,11 @@ double energy_identity_mismatch(int n, const std::string& element, double* flowe
 
 TEST_CASE("consistent formulation, constant-speed deployment: dE/dt = -1/2 EI V w''(exit)^2, mismatch shrinking with n") {
   // The paper's transition element satisfies the identity exactly in
-  // semi-discrete form (its energy changes only through K(eps)): rel 5e-5 from
-  // time integration. The free segment satisfies it to a discretisation error
-  // of order ~2 in n: rel 2e-3 (n=4), 5e-4 (n=8), 1.5e-4 (n=16).
+  // semi-discrete form (its energy changes only through K(eps)): what is left
+  // is time integration, measured 2.8e-5 (n=4), 2.5e-5 (n=8), 7.4e-6 (n=16).
+  // The free segment satisfies it to a discretisation error of order ~2 in
+  // n: measured 1.0e-3 (n=4), 2.1e-4 (n=8), 6.6e-5 (n=16).
+  const std::map<int, double> full_tol = {{4, 8e-5}, {8, 8e-5}, {16, 3e-5}};
   const std::map<int, double> segment_tol = {{4, 2e-3}, {8, 5e-4}, {16, 1.5e-4}};
   for (std::string element : {"full_length", "free_segment"}) {
     double prev = 1e9;
@@ -66,7 +73,7 @@ TEST_CASE("consistent formulation, constant-speed deployment: dE/dt = -1/2 EI V 
       const double mis = energy_identity_mismatch(n, element, &flowed);
       INFO(element << " n = " << n << ": energy out " << flowed << " J, mismatch " << mis);
       CHECK(flowed < 0.0);
-      CHECK(mis < (element == "full_length" ? 5e-5 : segment_tol.at(n)));
+      CHECK(mis < (element == "full_length" ? full_tol : segment_tol).at(n));
       CHECK(mis <= prev);
       prev = mis;
     }

@@ -55,10 +55,16 @@ TEST_CASE("every case x every scalar key x {0, -1, 1e308, 1e-308, nan, inf, \"\"
             continue;
           }
           // Loaded: a short run must end cleanly, ok or with a diagnosis.
-          m.duration = std::min(m.duration, 0.02);
-          m.output_interval = std::min(m.output_interval, m.duration);
-          compile(m);
           const std::string what = entry.path().filename().string() + " " + key + "=" + v;
+          const double duration = std::min(m.duration, 0.02);
+          j["duration"] = duration;
+          j["output"]["interval"] = std::min(m.output_interval, duration);
+          try {
+            m = model_from_json(j, "sweep");
+          } catch (const LoadError& e) {
+            FAIL_CHECK(what << " loaded, then refused once shortened: " << std::string(e.what()));
+            continue;
+          }
           try {
             const RunResult r = simulate(m, m.output_interval, nullptr);
             INFO(what << ": " << r.failure);

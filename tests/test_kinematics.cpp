@@ -56,7 +56,7 @@ TEST_CASE("profile breaks: a cycloidal motion's start and end inside the run, me
   for (double t : m.mesh_events) CHECK(std::count(m.segment_ends.begin(), m.segment_ends.end(), t) == 1);
 }
 
-TEST_CASE("arm kinematics: hub-frame origin rates match finite differences (tol 1e-6)") {
+TEST_CASE("arm kinematics: hub-frame origin rates match finite differences (tol 5e-10)") {
   const Model m = test::model_of(test::paper_case(), {"joints.theta1.profile=cycloidal", "joints.theta1.delta=1.5707963",
                                                      "joints.theta1.time=4", "joints.theta2.profile=constant_rate",
                                                      "joints.theta2.start=0", "joints.theta2.rate=0.1",
@@ -64,8 +64,9 @@ TEST_CASE("arm kinematics: hub-frame origin rates match finite differences (tol 
   for (double t : {0.3, 1.7, 3.1}) {
     const double h = 1e-5;
     const Kinematics a = arm_kinematics(m, t - h), b = arm_kinematics(m, t + h), k = arm_kinematics(m, t);
-    CHECK(((b.o - a.o) / (2 * h) - k.o_dot).norm() < 1e-6);
-    CHECK(((b.o_dot - a.o_dot) / (2 * h) - k.o_ddot).norm() < 1e-6);
+    // Measured up to 2.2e-11 and 5.1e-11 (truncation and round-off of h = 1e-5).
+    CHECK(((b.o - a.o) / (2 * h) - k.o_dot).norm() < 3e-10);
+    CHECK(((b.o_dot - a.o_dot) / (2 * h) - k.o_ddot).norm() < 5e-10);
     CHECK((b.theta - a.theta) / (2 * h) == doctest::Approx(k.theta_dot).epsilon(1e-6));
     CHECK(k.e1.dot(k.e2) == doctest::Approx(0.0));
     CHECK(k.o.norm() == doctest::Approx(1.0));  // shoulder length

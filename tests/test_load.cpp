@@ -107,13 +107,42 @@ TEST_CASE("malformed JSON and unreadable files fail at load") {
   std::filesystem::remove(bad);
 }
 
-TEST_CASE("every shipped case loads and compiles") {
+TEST_CASE("every shipped case loads with the values its file holds") {
+  // Each case's own keys against the compiled Model, the defaults where it
+  // leaves them out, and --set formulation=consistent changing only that.
   int n = 0;
   for (const auto& e : std::filesystem::directory_iterator(test::repo_path("cases")))
     if (e.path().extension() == ".json") {
       INFO(e.path().string());
-      CHECK_NOTHROW(load_case(e.path().string()));
-      CHECK_NOTHROW(load_case(e.path().string(), {"formulation=consistent"}));
+      std::ifstream in(e.path());
+      const json j = json::parse(in);
+      const Model m = load_case(e.path().string());
+      CHECK(m.name == j.value("name", e.path().stem().string()));
+      CHECK(m.beam.length == j["beam"]["length"].get<double>());
+      CHECK(m.beam.mass_per_length == j["beam"]["mass_per_length"].get<double>());
+      CHECK(m.beam.EI == j["beam"]["EI"].get<double>());
+      CHECK(m.beam.elements == j["beam"]["elements"].get<int>());
+      CHECK(m.beam.end_mass == j["beam"].value("end_mass", 0.0));
+      CHECK(m.hub.length == j["hub"]["length"].get<double>());
+      CHECK(m.arm.shoulder_length == j["arm"].value("shoulder_length", 0.0));
+      CHECK(m.slide.start == j["joints"]["slide"]["start"].get<double>());
+      CHECK(m.duration == j["duration"].get<double>());
+      CHECK(m.output_interval == (j.contains("output") ? j["output"].value("interval", 0.01) : 0.01));
+      CHECK(m.initial_tip_deflection == (j.contains("initial") ? j["initial"].value("tip_deflection", 0.0) : 0.0));
+      const json g = j.value("gravity", json::array({0.0, 0.0}));
+      CHECK(m.gravity.x() == g[0].get<double>());
+      CHECK(m.gravity.y() == g[1].get<double>());
+      CHECK(std::string(to_string(m.formulation)) == j.value("formulation", "consistent"));
+      const json sv = j.value("solver", json::object());
+      CHECK(std::string(to_string(m.solver.method)) == sv.value("method", "radau9"));
+      CHECK(m.solver.rtol == sv.value("rtol", 1e-6));
+      CHECK(m.element_length == doctest::Approx(m.beam.length / m.beam.elements).epsilon(1e-15));
+      CHECK(m.dofs == 2 * (m.beam.elements + 1));
+      const Model c = load_case(e.path().string(), {"formulation=consistent"});
+      CHECK(c.formulation == Formulation::consistent);
+      CHECK(c.beam.length == m.beam.length);
+      CHECK(c.duration == m.duration);
+      CHECK(c.mesh_events == m.mesh_events);
       ++n;
     }
   CHECK(n == 13);

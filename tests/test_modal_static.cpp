@@ -60,14 +60,16 @@ TEST_CASE("cantilever frequencies converge to beta L = 1.87510, 4.69409, 7.85476
         prev[k] = err;
       }
     }
-    // Finest mesh: relative error bound per mode.
-    CHECK(prev[0] < (L == 1.8 ? 1e-8 : 2e-3));
-    CHECK(prev[1] < (L == 1.8 ? 5e-7 : 2e-3));
-    CHECK(prev[2] < (L == 1.8 ? 5e-6 : 2e-3));
+    // Finest mesh (n = 64): relative error bound per mode. Measured
+    // L = 1.8: 6.6e-9, 3.2e-7, 2.5e-6; L = 2.0: 3.7e-9, 2.1e-7, 1.6e-6.
+    CHECK(prev[0] < 1e-8);
+    CHECK(prev[1] < 5e-7);
+    CHECK(prev[2] < 5e-6);
   }
 }
 
 TEST_CASE("exit on a node: n = 4 (two free elements) within 0.06% / 1% / 25% of the first three modes") {
+  // Measured 4.8e-4, 8.5e-3, 0.22.
   const Model m = fixed(1.8, 4);
   const Eigen::VectorXd w = natural_frequencies(m, 1.8, 3);
   CHECK(std::abs(w[0] / omega(kBetaL[0], m, 1.8) - 1) < 6e-4);
@@ -75,7 +77,9 @@ TEST_CASE("exit on a node: n = 4 (two free elements) within 0.06% / 1% / 25% of 
   CHECK(std::abs(w[2] / omega(kBetaL[2], m, 1.8) - 1) < 0.25);
 }
 
-TEST_CASE("cantilever with a tip mass: frequency equation roots (rel 5e-6 at n = 64)") {
+TEST_CASE("cantilever with a tip mass: frequency equation roots (rel 5e-9 / 5e-7 / 5e-6 at n = 64)") {
+  // Measured modes 1, 2, 3: L = 1.8 1.5e-9, 1.7e-7, 1.7e-6; L = 2.0 6.5e-10, 1.1e-7, 1.1e-6.
+  const double tol[3] = {5e-9, 5e-7, 5e-6};
   for (double L : {1.8, 2.0}) {
     const double me = 2.0, r = me / (4.015 * L);
     const Model m = fixed(L, 64, me);
@@ -83,7 +87,7 @@ TEST_CASE("cantilever with a tip mass: frequency equation roots (rel 5e-6 at n =
     for (int k = 0; k < 3; ++k) {
       const double ref = omega(tip_mass_root(k, r), m, L);
       INFO("L = " << L << " mode " << k + 1 << ": " << w[k] << " vs " << ref);
-      CHECK(std::abs(w[k] / ref - 1) < (L == 1.8 ? 5e-6 : 2e-3));
+      CHECK(std::abs(w[k] / ref - 1) < tol[k]);
     }
     // The end mass lowers every frequency.
     const Eigen::VectorXd w0 = natural_frequencies(fixed(L, 64), L, 3);
@@ -91,7 +95,7 @@ TEST_CASE("cantilever with a tip mass: frequency equation roots (rel 5e-6 at n =
   }
 }
 
-TEST_CASE("static tip load gives P L^3 / (3 EI), also with the exit inside an element (rel 1e-10)") {
+TEST_CASE("static tip load gives P L^3 / (3 EI), also with the exit inside an element (rel 1e-11)") {
   for (double L : {1.8, 2.0, 2.95, 0.5}) {
     for (int n : {4, 7, 16}) {
       const Model m = fixed(L, n);
@@ -99,17 +103,19 @@ TEST_CASE("static tip load gives P L^3 / (3 EI), also with the exit inside an el
       const double P = 3.0;
       const Eigen::VectorXd q = static_tip_load(m, s, P);
       const double exact = P * L * L * L / (3 * m.beam.EI);
-      INFO("L = " << L << " n = " << n);
-      CHECK(q[m.dofs - 2] == doctest::Approx(exact).epsilon(1e-10));
-      CHECK(q[m.dofs - 1] == doctest::Approx(P * L * L / (2 * m.beam.EI)).epsilon(1e-10));
+      const double e_w = std::abs(q[m.dofs - 2] / exact - 1), e_slope = std::abs(q[m.dofs - 1] / (P * L * L / (2 * m.beam.EI)) - 1);
+      INFO("L = " << L << " n = " << n << ": tip deflection rel err " << e_w << ", slope " << e_slope);
+      CHECK(e_w < 1e-11);  // measured up to 1.1e-12 (round-off of the short transition element)
+      CHECK(e_slope < 1e-11);
     }
   }
 }
 
-TEST_CASE("uniform load (gravity across the beam) gives q L^4 / (8 EI) with the exit on a node (rel 1e-10)") {
+TEST_CASE("uniform load (gravity across the beam) gives q L^4 / (8 EI) with the exit on a node (rel 5e-13)") {
   const double L = 1.8;
-  Model m = test::model_of(test::held_case(1.8), {"formulation=consistent", "beam.elements=8"});
-  m.gravity = {0.0, -9.81};
+  nlohmann::json j = test::held_case(1.8);
+  j["gravity"] = {0.0, -9.81};
+  const Model m = test::model_of(j, {"formulation=consistent", "beam.elements=8"});
   const MeshStatus s = mesh_status(m, L);
   System sys(m);
   const Kinematics k = arm_kinematics(m, 0.0);
@@ -120,23 +126,27 @@ TEST_CASE("uniform load (gravity across the beam) gives q L^4 / (8 EI) with the 
   BandMatrix K = sys.K;
   K.solve(x.data());
   const double q = -9.81 * m.beam.mass_per_length;
-  CHECK(x[N - 2] == doctest::Approx(q * std::pow(L, 4) / (8 * m.beam.EI)).epsilon(1e-10));
+  const double e_w = std::abs(x[N - 2] / (q * std::pow(L, 4) / (8 * m.beam.EI)) - 1);
+  CHECK(e_w < 5e-13);  // measured 4.0e-14
 }
 
 TEST_CASE("rotation at constant rate: centrifugal stiffening beats spin softening") {
   // A beam spinning about the hub: first in-plane frequency rises with theta_dot
   // (Southwell: w^2 ~ w0^2 + k Omega^2 with k > 0 for the first mode of a hub-clamped beam).
-  Model m = test::model_of(test::held_case(1.8), {"formulation=consistent", "beam.elements=16",
+  const Model m = test::model_of(test::held_case(1.8), {"formulation=consistent", "beam.elements=16",
                                                 "joints.theta2.profile=constant_rate",
                                                 "joints.theta2.start=0", "joints.theta2.rate=3"});
   const Kinematics k = arm_kinematics(m, 0.0);
   const double w0 = natural_frequencies(m, 1.8, 1)[0];
   const double w = natural_frequencies(m, 1.8, 1, &k)[0];
+  const double southwell = (w * w - w0 * w0) / 9.0;  // k in w^2 = w0^2 + k Omega^2, Omega = 3 rad/s
+  INFO("w0 = " << w0 << " rad/s, w = " << w << " rad/s, Southwell coefficient " << southwell);
   CHECK(w > w0);
-  CHECK(w < std::sqrt(w0 * w0 + 3.0 * 9.0));  // bounded Southwell coefficient (< 3 here)
+  CHECK(southwell > 0.15);  // measured 0.367
+  CHECK(southwell < 1.0);
 }
 
-TEST_CASE("short free length: the free-segment transition element keeps n = 4 within 0.6% of the first cantilever frequency") {
+TEST_CASE("short free length: the free-segment transition element keeps n = 4 at +0.475% of the first cantilever frequency, its one-element error") {
   // Less than one element outside the hub: the paper's transition element
   // (full-length mass) is 8.5-85% low; the free segment is a Hermite
   // cantilever of the free length (one-element error +0.48%).
@@ -148,7 +158,7 @@ TEST_CASE("short free length: the free-segment transition element keeps n = 4 wi
     const double e_seg = natural_frequencies(seg, L, 1)[0] / exact - 1;
     const double e_full = natural_frequencies(full, L, 1)[0] / exact - 1;
     INFO("L/l = " << L / 0.9 << ": free segment " << e_seg << ", full length " << e_full);
-    CHECK(std::abs(e_seg) < 6e-3);
+    CHECK(e_seg == doctest::Approx(4.754e-3).epsilon(1e-3));  // measured 4.7543e-3 at every L: one Hermite element
     if (L < 0.9) CHECK(e_full < -0.08);
   }
 }
@@ -163,7 +173,8 @@ TEST_CASE("the static tip-load shape's modal content: cantilever mode k carries 
   for (int k = 0; k < 3; ++k) {
     const double exact = 12.0 / std::pow(kBetaL[k], 4);
     INFO("mode " << k + 1 << ": " << c.tip[k] / tip0 << " of the tip, exact " << exact);
-    CHECK(c.tip[k] / tip0 == doctest::Approx(exact).epsilon(3e-4));  // measured 2.6e-7, 1.0e-5, 7.9e-5
+    const double tol[3] = {1e-6, 5e-5, 3e-4};  // measured 2.6e-7, 1.0e-5, 7.9e-5
+    CHECK(c.tip[k] / tip0 == doctest::Approx(exact).epsilon(tol[k]));
   }
   double prev = 0.0;
   for (int n : {8, 16, 32, 64}) {

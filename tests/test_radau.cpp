@@ -8,6 +8,7 @@
 #include <Eigen/LU>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <random>
 
 #include "core/band.hpp"
@@ -133,30 +134,36 @@ TEST_CASE("Radau IIA tableaus from their definition: S = 3 equals RADAU5's close
   for (int k = 1; k < 3; ++k) CHECK((1.0 / t5.lam[k]).imag() > 0.0);
 }
 
-TEST_CASE("radau5 and radau9 against the exact modal solution of a 2 s free vibration: error within 20 rtol and falling faster than rtol") {
+TEST_CASE("radau5 and radau9 against the exact modal solution of a 2 s free vibration: error within a measured multiple of rtol and falling faster than rtol") {
   // Measured (max |error| / peak, n = 4) at rtol 1e-4 / 1e-6 / 1e-8:
   // radau5 6.5e-4, 3.5e-6, 1.7e-8 (1351, 4409, 13286 steps);
-  // radau9 6.3e-5, 6.9e-8, 9.6e-10 (614, 1339, 2725 steps).
-  const Model base = load_case(test::repo_path("cases/stress/free_vibration_1000s.json"), {"duration=2"});
+  // radau9 6.3e-5, 6.9e-8, 9.6e-10 (614, 1339, 2725 steps). Bounds, as
+  // multiples of rtol, about 3x those.
+  const std::map<std::string, std::vector<double>> tol = {{"radau5", {20.0, 10.0, 5.0}}, {"radau9", {2.0, 0.25, 0.3}}};
+  const std::string path = test::repo_path("cases/stress/free_vibration_1000s.json");
+  const Model base = load_case(path, {"duration=2"});
   std::string why;
   const auto ex = exact_lti_tip_trace(base, base.output_interval, &why);
   INFO(why);
   REQUIRE(ex.has_value());
-  for (Method method : {Method::radau5, Method::radau9}) {
+  for (const std::string method : {"radau5", "radau9"}) {
     double prev = 1.0;
-    for (double rtol : {1e-4, 1e-6, 1e-8}) {
-      Model m = base;
-      m.solver.method = method, m.solver.rtol = rtol, m.solver.atol = 1e-3 * rtol;
+    for (int level = 0; level < 3; ++level) {
+      const double rtol = std::pow(10.0, -4 - 2 * level);
+      char rt[48], at[48];
+      std::snprintf(rt, sizeof rt, "solver.rtol=%g", rtol);
+      std::snprintf(at, sizeof at, "solver.atol=%g", 1e-3 * rtol);
+      const Model m = load_case(path, {"duration=2", "solver.method=" + method, rt, at});
       const TipTrace tr = tip_trace(m, m.output_interval);
       REQUIRE(tr.result.ok);
       const ErrorMetrics e = error_metrics(tr.tip, ex->tip);
       const double rel = e.max_abs / e.peak_ref;
-      INFO(std::string(to_string(method)) << " rtol " << rtol << ": max error / peak " << rel << " (" << tr.result.stats.steps
+      INFO(method << " rtol " << rtol << ": max error / peak " << rel << " (" << tr.result.stats.steps
                              << " steps)");
-      CHECK(rel < 20.0 * rtol);
+      CHECK(rel < tol.at(method)[level] * rtol);
       // radau5 ~200x per two decades: error ~ rtol^(5/4) (estimate of order 4
       // in h, method of order 5); radau9 900x, then 72x.
-      CHECK(rel < prev / (method == Method::radau5 ? 100.0 : 30.0));
+      CHECK(rel < prev / (method == "radau5" ? 100.0 : 30.0));
       prev = rel;
     }
   }
@@ -164,20 +171,22 @@ TEST_CASE("radau5 and radau9 against the exact modal solution of a 2 s free vibr
 
 TEST_CASE("radau5 and radau9 at rtol 1e-8 agree with dopri5 at rtol 1e-12 on fig04 (paper) and fig07 (consistent) within 3e-7 of peak") {
   // Measured: radau5 fig04 8.2e-8, fig07 3.2e-8; radau9 6.9e-8, 1.2e-8.
-  for (const char* c : {"cases/fig04_deploy.json", "cases/fig07_deploy_rotate.json"}) {
-    const std::string form = std::string(c).find("fig07") != std::string::npos ? "consistent" : "paper";
+  const std::map<std::string, double> tol = {{"radau5 fig04", 3e-7}, {"radau9 fig04", 3e-7},
+                                             {"radau5 fig07", 1.5e-7}, {"radau9 fig07", 5e-8}};
+  for (const std::string c : {"cases/fig04_deploy.json", "cases/fig07_deploy_rotate.json"}) {
+    const std::string form = c.find("fig07") != std::string::npos ? "consistent" : "paper";
     const Model d = load_case(test::repo_path(c), {"formulation=" + form, "solver.method=dopri5", "solver.rtol=1e-12",
                                                    "solver.atol=1e-15"});
     const TipTrace b = tip_trace(d, d.output_interval);
     REQUIRE(b.result.ok);
-    for (const char* method : {"radau5", "radau9"}) {
-      const Model r = load_case(test::repo_path(c), {"formulation=" + form, std::string("solver.method=") + method,
+    for (const std::string method : {"radau5", "radau9"}) {
+      const Model r = load_case(test::repo_path(c), {"formulation=" + form, "solver.method=" + method,
                                                      "solver.rtol=1e-8", "solver.atol=1e-11"});
       const TipTrace a = tip_trace(r, r.output_interval);
       REQUIRE(a.result.ok);
       const ErrorMetrics e = error_metrics(a.tip, b.tip);
-      INFO(std::string(method) << " " << c << " " << form << ": max difference / peak " << e.max_abs / e.peak_ref);
-      CHECK(e.max_abs / e.peak_ref < 3e-7);
+      INFO(method << " " << c << " " << form << ": max difference / peak " << e.max_abs / e.peak_ref);
+      CHECK(e.max_abs / e.peak_ref < tol.at(method + (form == "paper" ? " fig04" : " fig07")));
     }
   }
 }
@@ -186,11 +195,16 @@ TEST_CASE("radau stage solves: transformed (with the first-node correction), unc
   // fig07 (consistent, rotating, end mass-free; time-varying M, K) and
   // fig04 without the quasi-static rule (the stiff exit node: without the
   // correction the sweeps contract too slowly right after a release and the
-  // step goes direct; with it they do not).
-  for (const char* method : {"radau5", "radau9"})
-    for (const char* c : {"cases/fig07_deploy_rotate.json", "cases/fig04_deploy.json"}) {
-      const bool fig04 = std::string(c).find("fig04") != std::string::npos;
-      const std::vector<std::string> base = {std::string("solver.method=") + method, "solver.rtol=1e-6", "solver.atol=1e-9",
+  // step goes direct; with it they do not). Measured differences from the
+  // coupled solve, transformed / uncorrected, of peak: radau5 fig07 9.4e-10 /
+  // 1.8e-9, fig04 3.0e-9 / 1.2e-8; radau9 fig07 2.8e-9 / 7.6e-9, fig04 3.4e-9 / 6.0e-9.
+  const std::map<std::string, std::pair<double, double>> tol = {
+      {"radau5 fig07", {5e-9, 1e-8}}, {"radau5 fig04", {1.5e-8, 5e-8}},
+      {"radau9 fig07", {1.5e-8, 3e-8}}, {"radau9 fig04", {1.5e-8, 3e-8}}};
+  for (const std::string method : {"radau5", "radau9"})
+    for (const std::string c : {"cases/fig07_deploy_rotate.json", "cases/fig04_deploy.json"}) {
+      const bool fig04 = c.find("fig04") != std::string::npos;
+      const std::vector<std::string> base = {"solver.method=" + method, "solver.rtol=1e-6", "solver.atol=1e-9",
                                              std::string("solver.quasi_static_length=") + (fig04 ? "0" : "-1")};
       auto with = [&](const char* how) {
         auto s = base;
@@ -204,14 +218,15 @@ TEST_CASE("radau stage solves: transformed (with the first-node correction), unc
       const double d = error_metrics(tr.tip, co.tip).max_abs / co.peak();
       const double du = error_metrics(un.tip, co.tip).max_abs / co.peak();
       const RunStats &st = tr.result.stats, &su = un.result.stats, &sc = co.result.stats;
-      INFO(std::string(method) << " " << c << ": transformed " << st.steps << " steps, " << st.newton_iters << " sweeps, "
+      INFO(method << " " << c << ": transformed " << st.steps << " steps, " << st.newton_iters << " sweeps, "
                   << st.direct_solves << " direct; uncorrected " << su.steps << " steps, " << su.newton_iters
                   << " sweeps, " << su.direct_solves << " direct; coupled " << sc.steps << " steps; difference "
                   << d << ", uncorrected " << du << " of peak");
       CHECK(sc.direct_solves == sc.steps + sc.rejected);
       CHECK(sc.newton_iters == 0);
-      CHECK(d < 1e-6);   // measured 9.4e-10 .. 3.4e-9
-      CHECK(du < 1e-6);  // measured 1.8e-9 .. 1.2e-8
+      const auto [d_tol, du_tol] = tol.at(method + (fig04 ? " fig04" : " fig07"));
+      CHECK(d < d_tol);
+      CHECK(du < du_tol);
       if (fig04) {
         CHECK(su.direct_solves > 0);   // measured 4 (radau5), 19 (radau9)
         CHECK(st.direct_solves == 0);
@@ -256,10 +271,10 @@ TEST_CASE("radau9 ends a segment where the motion stops: no error jump at the ki
   // The cycloidal profiles end at t = 4 s, where the third derivative of
   // the joint values (and so the rate of the inertial forcing) jumps; a
   // step across it is not of the method's order there.
-  const Model m = load_case(test::repo_path("cases/fig13_config2_forward_endmass.json"), {"beam.elements=4"});
+  const std::string path = test::repo_path("cases/fig13_config2_forward_endmass.json");
+  const Model m = load_case(path, {"beam.elements=4"});
   REQUIRE(m.profile_breaks == std::vector<double>{4.0});
-  Model tight = m;
-  tight.solver.rtol = 1e-10, tight.solver.atol = 1e-13;
+  const Model tight = load_case(path, {"beam.elements=4", "solver.rtol=1e-10", "solver.atol=1e-13"});
   const TipTrace run = tip_trace(m, 0.005), ref = tip_trace(tight, 0.005);
   REQUIRE(run.result.ok);
   REQUIRE(ref.result.ok);
@@ -270,7 +285,7 @@ TEST_CASE("radau9 ends a segment where the motion stops: no error jump at the ki
     (run.t[i] <= 4.0 ? before : after) = std::max(run.t[i] <= 4.0 ? before : after, e);
   }
   INFO("max error / peak up to 4 s " << before << ", after " << after);
-  CHECK(before < 1e-6);
+  CHECK(before < 2e-7);
   // Measured 4.0e-8 and 4.1e-8; stepping across t = 4 s it was 2.3e-7 after.
   CHECK(after < 2.0 * before);
 }
@@ -283,12 +298,12 @@ TEST_CASE("radau5 and radau9 are L-stable: the stiff exit node does not bound th
   // rtol 1e-9): dopri5 rtol 1e-3: 23832 steps, 1.3e-3 (rtol 1e-2: blows up at
   // t = 0.017 s); radau5 rtol 1e-4: 1259 steps, 7.0e-4; rtol 1e-2: 78 steps,
   // 2.9e-2; radau9 rtol 1e-4: 1200 steps, 6.7e-5; rtol 1e-2: 88 steps, 5.1e-3.
-  auto with = [](const char* method, double rtol) {
+  auto with = [](const std::string& method, double rtol) {
     char rt[48], at[48];
     std::snprintf(rt, sizeof rt, "solver.rtol=%g", rtol);
     std::snprintf(at, sizeof at, "solver.atol=%g", 1e-3 * rtol);
     return tip_trace(load_case(test::repo_path("cases/fig04_deploy.json"),
-                               {"solver.quasi_static_length=0", std::string("solver.method=") + method, rt, at}),
+                               {"solver.quasi_static_length=0", "solver.method=" + method, rt, at}),
                      0.005);
   };
   const TipTrace ref = with("dopri5", 1e-9);
@@ -296,20 +311,20 @@ TEST_CASE("radau5 and radau9 are L-stable: the stiff exit node does not bound th
   const TipTrace d3 = with("dopri5", 1e-3), d2 = with("dopri5", 1e-2);
   REQUIRE(d3.result.ok);
   const double ed3 = error_metrics(d3.tip, ref.tip).max_abs / ref.peak();
-  for (const char* method : {"radau5", "radau9"}) {
+  for (const std::string method : {"radau5", "radau9"}) {
     const TipTrace r3 = with(method, 1e-4), r2 = with(method, 1e-2);
     REQUIRE(r3.result.ok);
     REQUIRE(r2.result.ok);
     const double er3 = error_metrics(r3.tip, ref.tip).max_abs / ref.peak();
     const double er2 = error_metrics(r2.tip, ref.tip).max_abs / ref.peak();
-    INFO(std::string(method) << " rtol 1e-4: " << r3.result.stats.steps << " steps, error " << er3
+    INFO(method << " rtol 1e-4: " << r3.result.stats.steps << " steps, error " << er3
                              << "; dopri5 rtol 1e-3: " << d3.result.stats.steps << " steps, error " << ed3);
-    INFO("rtol 1e-2: " << std::string(method) << " " << r2.result.stats.steps << " steps, error " << er2 << "; dopri5 "
+    INFO("rtol 1e-2: " << method << " " << r2.result.stats.steps << " steps, error " << er2 << "; dopri5 "
                        << (d2.result.ok ? "ok" : d2.result.failure));
     CHECK(5 * r3.result.stats.steps < d3.result.stats.steps);
     CHECK(er3 < ed3);
-    CHECK(er2 < 5e-2);
-    CHECK(r2.result.stats.steps < 500);
+    CHECK(er2 < (method == "radau5" ? 5e-2 : 2e-2));  // measured 2.9e-2, 5.4e-3
+    CHECK(r2.result.stats.steps < 250);                 // measured 78, 85
     CHECK((!d2.result.ok || d2.result.stats.steps > 10 * r2.result.stats.steps));
   }
 }

@@ -7,6 +7,7 @@
 #include <Eigen/Eigenvalues>
 #include <cmath>
 #include <filesystem>
+#include <map>
 
 #include "core/convergence.hpp"
 #include "core/spectral/basis.hpp"
@@ -47,8 +48,9 @@ TEST_CASE("spectral basis: Gauss-Legendre exact to degree 2n-1, clamp at eta = 0
     const double h = 1e-6;
     const spectral::BasisValues a = spectral::basis_at(P, e - h), b = spectral::basis_at(P, e + h),
                                 c = spectral::basis_at(P, e);
-    CHECK(((b.phi - a.phi) / (2 * h) - c.d1).cwiseAbs().maxCoeff() < 1e-8);
-    CHECK(((b.d1 - a.d1) / (2 * h) - c.d2).cwiseAbs().maxCoeff() < 1e-7);
+    // Measured up to 1.0e-11 and 4.1e-10 (truncation and round-off of h = 1e-6).
+    CHECK(((b.phi - a.phi) / (2 * h) - c.d1).cwiseAbs().maxCoeff() < 1e-10);
+    CHECK(((b.d1 - a.d1) / (2 * h) - c.d2).cwiseAbs().maxCoeff() < 4e-9);
   }
   // int phi'' phi''^T = I with more points than the basis needs.
   const spectral::Quadrature q = spectral::gauss_legendre(P + 10);
@@ -144,7 +146,7 @@ TEST_CASE("spectral with 2 modes equals the FE free segment on one element: the 
   // a cubic clamped at the exit; two integrated Legendre functions span the
   // same cubics. Deploying while rotating exercises every sliding term of the
   // segment (its V, V' and Coriolis terms); zero initial deflection gives
-  // both the same initial velocity. Measured: 8.2e-12 of peak (RMS).
+  // both the same initial velocity. Measured: 6.4e-14 of peak (RMS).
   const std::string path = test::repo_path("cases/fig07_deploy_rotate.json");
   const std::vector<std::string> base = {"formulation=consistent", "initial.tip_deflection=0", "beam.elements=1",
                                          "solver.rtol=1e-10", "solver.atol=1e-14"};
@@ -152,7 +154,7 @@ TEST_CASE("spectral with 2 modes equals the FE free segment on one element: the 
   const test::Trace sp = test::run_trace(load_case(path, with(base, {"beam.discretisation=spectral", "beam.modes=2"})));
   REQUIRE(fe.result.ok);
   REQUIRE(sp.result.ok);
-  CHECK(rms_of_peak(fe.tip, sp.tip) < 1e-9);
+  CHECK(rms_of_peak(fe.tip, sp.tip) < 1e-12);
 }
 
 namespace {
@@ -251,6 +253,18 @@ TEST_CASE("every paper case, consistent: the free segment against the spectral r
   // bench/reference_study.sh has the whole table (docs/spectral.md). Measured
   // RMS of peak at n = 8 / 32: fig04 3.7e-3 / 1.4e-4 (order 2.4), fig10 2.1e-5 /
   // 1.6e-7 (3.5), fig14 1.1e-4 / 4.0e-7 (4.1); lowest order 2.4 (fig04, fig07).
+  // Measured here (RMS of peak at n = 32), bounds ~4x: fig04 1.5e-4, fig05
+  // 7.2e-5, fig06 4.1e-6, fig07 1.2e-4, fig08 3.5e-5, fig10 1.3e-7, fig10 end
+  // mass 3.9e-8, fig11 1.2e-7, fig11 end mass 5.0e-8, fig13 1.3e-7, fig13 end
+  // mass 2.9e-8, fig14 4.3e-7, fig14 end mass 9.8e-8; lowest order 2.31 (fig07).
+  const std::map<std::string, double> tol = {
+      {"fig04_deploy", 5e-4},           {"fig05_retract", 3e-4},
+      {"fig06_deploy_endmass", 1.5e-5}, {"fig07_deploy_rotate", 5e-4},
+      {"fig08_retract_rotate", 1.5e-4}, {"fig10_config1_forward", 5e-7},
+      {"fig10_config1_forward_endmass", 1.5e-7}, {"fig11_config1_reverse", 5e-7},
+      {"fig11_config1_reverse_endmass", 2e-7}, {"fig13_config2_forward", 5e-7},
+      {"fig13_config2_forward_endmass", 1.2e-7}, {"fig14_config2_reverse", 1.5e-6},
+      {"fig14_config2_reverse_endmass", 4e-7}};
   for (const auto& entry : std::filesystem::directory_iterator(test::repo_path("cases"))) {
     if (entry.path().extension() != ".json") continue;
     const std::string path = entry.path().string();
@@ -268,7 +282,8 @@ TEST_CASE("every paper case, consistent: the free segment against the spectral r
     }
     const double order = observed_order(e[0], e[1], 4.0);
     INFO(entry.path().stem().string() << ": RMS " << e[0] << " / " << e[1] << " of peak, order " << order);
-    CHECK(e[1] < 5e-4);
+    REQUIRE(tol.count(entry.path().stem().string()) == 1);  // a new case needs its measured bound here
+    CHECK(e[1] < tol.at(entry.path().stem().string()));
     CHECK(order > 2.0);
   }
 }

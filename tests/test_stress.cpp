@@ -4,6 +4,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <map>
 
 #include "core/assemble.hpp"
 #include "tests/support.hpp"
@@ -32,7 +33,7 @@ double disagreement(const std::string& path, const std::vector<std::string>& set
 TEST_CASE("stress: fast deployment (3 m/s) while spinning (2 rad/s) - integrators within 2e-3 of peak") {
   const double d = disagreement(stress("fast_deploy_spin"));
   INFO("disagreement " << d);
-  CHECK(d < 2e-3);
+  CHECK(d < 2e-3);  // measured 7.2e-4
 }
 
 TEST_CASE("stress: deep retraction 3.2 -> 0.3 m - integrators within 3.5e-2 of peak at dt = 2.5e-5, twice as far apart without the quasi-static rule") {
@@ -58,13 +59,14 @@ TEST_CASE("stress: a node exactly at, 1e-9 m inside and 1e-9 m outside the exit 
   REQUIRE(exact.result.ok);
   REQUIRE(in.result.ok);
   REQUIRE(out.result.ok);
-  // Continuous in the initial position: 1e-9 m moves the trace by O(1e-9) relative.
-  CHECK(test::max_diff(exact.tip, in.tip) / exact.peak() < 1e-6);
-  CHECK(test::max_diff(exact.tip, out.tip) / exact.peak() < 1e-6);
-  for (const char* c : {"exit_node_exact", "exit_node_inside", "exit_node_outside"}) {
+  // Continuous in the initial position: 1e-9 m moves the trace by O(1e-8)
+  // relative (measured 1.4e-8 both ways).
+  CHECK(test::max_diff(exact.tip, in.tip) / exact.peak() < 1e-7);
+  CHECK(test::max_diff(exact.tip, out.tip) / exact.peak() < 1e-7);
+  for (const std::string c : {"exit_node_exact", "exit_node_inside", "exit_node_outside"}) {
     const double d = disagreement(stress(c), {"solver.dt=1e-4"});
     INFO(c << " disagreement " << d);
-    CHECK(d < 3e-3);
+    CHECK(d < 1e-3);  // measured 2.1e-4 for each
   }
 }
 
@@ -75,13 +77,14 @@ TEST_CASE("stress: violent axial acceleration with an end mass, below and beyond
   INFO("near: buckling ratio " << a.result.buckling_ratio);
   CHECK(a.result.buckling_ratio > 0.5);
   CHECK(a.result.buckling_ratio < 1.0);
-  CHECK(disagreement(stress("violent_accel_near_buckling")) < 2e-3);
+  CHECK(disagreement(stress("violent_accel_near_buckling")) < 5e-5);  // measured 1.1e-5
   // A moment beyond the Euler load: linear theory still integrates it, the run reports the ratio.
   const test::Trace b = test::run_trace(load_case(stress("violent_accel_beyond_buckling")));
   REQUIRE(b.result.ok);
   INFO("beyond: buckling ratio " << b.result.buckling_ratio);
-  CHECK(b.result.buckling_ratio > 2.0);
-  CHECK(disagreement(stress("violent_accel_beyond_buckling")) < 2e-3);
+  CHECK(b.result.buckling_ratio > 2.0);  // measured 4.6
+  CHECK(b.result.buckling_ratio < 10.0);
+  CHECK(disagreement(stress("violent_accel_beyond_buckling")) < 1.5e-4);  // measured 3.1e-5
 }
 
 TEST_CASE("stress: sustained compression beyond buckling stops with a physical-instability diagnostic") {
@@ -93,7 +96,8 @@ TEST_CASE("stress: sustained compression beyond buckling stops with a physical-i
     CHECK(t.result.failure.find("physical instability") == 0);
     CHECK(t.result.failure.find("buckling load") != std::string::npos);
     CHECK(t.result.failure.find("at t = ") != std::string::npos);
-    CHECK(t.result.t_end < 20.0);
+    CHECK(t.result.t_end > 4.5);  // measured 4.963 s with either method
+    CHECK(t.result.t_end < 5.5);
     for (double w : t.tip) CHECK(std::isfinite(w));
   }
   // The same column below its buckling load (10 kg) stands.
@@ -116,24 +120,40 @@ TEST_CASE("stress: spin-up through a full turn, steady spin at the first natural
   const double a = disagreement(stress("spin_up_full_turn"), {"solver.dt=2.5e-4"});
   const double b = disagreement(stress("steady_spin_resonance"), {"solver.dt=2.5e-4"});
   INFO("spin-up " << a << ", steady spin " << b);
-  CHECK(a < 1e-3);
-  CHECK(b < 5e-3);
+  CHECK(a < 5e-5);  // measured 1.3e-5
+  CHECK(b < 5e-3);  // measured 2.5e-3
 }
 
 TEST_CASE("stress: n from 4 to 256 elements and end masses from 0 to 100 kg run clean") {
-  for (int n : {4, 16, 64, 256}) {
-    const test::Trace t = test::run_trace(load_case(test::repo_path("cases/fig07_deploy_rotate.json"),
-                                                    {"beam.elements=" + std::to_string(n), "formulation=consistent"}));
-    INFO("n = " << n);
+  // The coarser meshes against n = 256: max |tip difference| / peak, its
+  // peak, and the difference falling with n. Measured: n = 4 3.4e-2 (peak
+  // 1.1% off), 16 1.4e-3 (6.1e-4), 64 1.1e-4 (1.2e-6).
+  const std::map<int, double> mesh_tol = {{4, 0.1}, {16, 5e-3}, {64, 4e-4}};
+  auto trace_at = [](int n) {
+    return test::run_trace(load_case(test::repo_path("cases/fig07_deploy_rotate.json"),
+                                     {"beam.elements=" + std::to_string(n), "formulation=consistent"}));
+  };
+  const test::Trace fine = trace_at(256);
+  REQUIRE(fine.result.ok);
+  double prev = 1.0;
+  for (int n : {4, 16, 64}) {
+    const test::Trace t = trace_at(n);
     REQUIRE(t.result.ok);
-    CHECK(t.peak() > 4e-3);
-    CHECK(t.peak() < 1e-2);
+    REQUIRE(t.tip.size() == fine.tip.size());
+    const double d = test::max_diff(t.tip, fine.tip) / fine.peak(), dp = std::abs(t.peak() / fine.peak() - 1.0);
+    INFO("n = " << n << ": against n = 256 " << d << " of peak, peak " << t.peak() << " m (rel " << dp << ")");
+    CHECK(d < mesh_tol.at(n));
+    CHECK(dp <= d);
+    CHECK(d < prev);
+    prev = d;
   }
-  for (double me : {0.0, 10.0, 100.0}) {
+  // Measured 3.1e-4 (0 kg), 2.2e-6 (10 kg), 3.7e-7 (100 kg).
+  const std::map<double, double> mass_tol = {{0.0, 1e-3}, {10.0, 1e-5}, {100.0, 2e-6}};
+  for (const auto& [me, tol] : mass_tol) {
     const std::string s = "beam.end_mass=" + std::to_string(me);
     const double d = disagreement(test::repo_path("cases/fig06_deploy_endmass.json"), {s, "solver.dt=1e-4"});
     INFO("end mass " << me << " kg: disagreement " << d);
-    CHECK(d < 3e-3);
+    CHECK(d < tol);
   }
 }
 
@@ -144,13 +164,24 @@ TEST_CASE("stress: 1000 s free vibration - energy drift per period") {
     const test::Trace t = test::run_trace(load_case(stress("free_vibration_1000s"), {"solver.method=generalized_alpha", "solver.rho_inf=" + rho}), 0.1, true);
     REQUIRE(t.result.ok);
     const double periods = m.duration / period;
-    const double drift = std::abs(t.energy.back() / t.energy.front() - 1.0) / periods;
-    INFO("generalized-alpha rho_inf = " << rho << ": relative energy change per period " << drift);
-    CHECK(drift < (rho == "1" ? 1e-12 : 1e-5));
+    const double change = (t.energy.back() / t.energy.front() - 1.0) / periods;  // signed
+    double growth = 0.0;  // largest rise above the initial energy, relative
+    for (double e : t.energy) growth = std::max(growth, e / t.energy.front() - 1.0);
+    INFO("generalized-alpha rho_inf = " << rho << ": relative energy change per period " << change
+                                        << ", largest rise above E(0) " << growth);
+    if (rho == "1") {
+      CHECK(std::abs(change) < 2e-16);  // measured 2.2e-17 (round-off over 1e6 steps)
+    } else {
+      // rho_inf < 1 dissipates: the energy never rises above E(0) (measured
+      // 0) and falls by a measured 1.37e-6 per period.
+      CHECK(growth < 1e-14);
+      CHECK(-change > 4e-7);
+      CHECK(-change < 4e-6);
+    }
   }
   const test::Trace d = test::run_trace(load_case(stress("free_vibration_1000s"), {"solver.method=dopri5", "duration=100"}), 0.1, true);
   REQUIRE(d.result.ok);
   const double drift = std::abs(d.energy.back() / d.energy.front() - 1.0) / (100.0 / period);
   INFO("dopri5 rtol 1e-6: relative energy change per period " << drift);
-  CHECK(drift < 1e-6);
+  CHECK(drift < 1e-6);  // measured 4.8e-7
 }

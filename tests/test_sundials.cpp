@@ -4,10 +4,12 @@
 
 #include <Eigen/LU>
 #include <cmath>
+#include <map>
 
 #include "core/convergence.hpp"
 #include "core/assemble.hpp"
 #include "core/kinematics.hpp"
+#include "core/modal.hpp"
 #include "sundials/cvode_integrator.hpp"
 #include "tests/support.hpp"
 
@@ -68,7 +70,8 @@ TEST_CASE("cvode Newton solve: the banded reduction equals a dense LU of I - gam
   CHECK(checked > 16);
 }
 
-TEST_CASE("cvode_bdf and cvode_adams agree with dopri5 on fig04 (rtol 1e-9 vs 1e-10: max difference < 1e-6 of peak)") {
+TEST_CASE("cvode_bdf and cvode_adams agree with dopri5 on fig04 (rtol 1e-9 vs 1e-10: max difference < 3e-7 / 3e-8 of peak)") {
+  // Measured: cvode_bdf 5.4e-8, cvode_adams 4.1e-9.
   const std::string path = test::repo_path("cases/fig04_deploy.json");
   const TipTrace ref = tip_trace(load_case(path, {"solver.method=dopri5", "solver.rtol=1e-10", "solver.atol=1e-13"}), 0.005);
   REQUIRE(ref.result.ok);
@@ -79,12 +82,16 @@ TEST_CASE("cvode_bdf and cvode_adams agree with dopri5 on fig04 (rtol 1e-9 vs 1e
     REQUIRE(tr.tip.size() == ref.tip.size());
     const double rel = error_metrics(tr.tip, ref.tip).max_abs / ref.peak();
     INFO(method << ": " << tr.result.stats.steps << " steps, max difference / peak = " << rel);
-    CHECK(rel < 1e-6);
+    CHECK(rel < (method == "cvode_bdf" ? 3e-7 : 3e-8));
     CHECK(tr.result.stats.segments == static_cast<int>(m.segment_ends.size()) + 1);
   }
 }
 
-TEST_CASE("cvode free vibration at fixed length: energy conserved (rtol 1e-10: drift < 1e-6 over 2 s)") {
+TEST_CASE("cvode free vibration at fixed length: energy conserved (rtol 1e-10: drift < 1e-8 over 2 s)") {
+  // Max |E / E(0) - 1|. Measured: cvode_bdf paper 1.8e-9, consistent 1.9e-10;
+  // cvode_adams paper 2.3e-11, consistent 9.9e-12.
+  const std::map<std::string, double> tol = {{"paper cvode_bdf", 1e-8}, {"consistent cvode_bdf", 1e-9},
+                                             {"paper cvode_adams", 1e-10}, {"consistent cvode_adams", 5e-11}};
   for (std::string form : {"paper", "consistent"})
     for (std::string method : {"cvode_bdf", "cvode_adams"}) {
       const Model m = test::model_of(test::held_case(2.0), {"formulation=" + form, "duration=2", "solver.method=" + method,
@@ -95,7 +102,7 @@ TEST_CASE("cvode free vibration at fixed length: energy conserved (rtol 1e-10: d
       for (double e : tr.energy) drift = std::max(drift, std::abs(e / tr.energy.front() - 1));
       INFO(form << " " << method << " drift " << drift);
       CHECK(tr.energy.front() > 0.0);
-      CHECK(drift < 1e-6);
+      CHECK(drift < tol.at(form + " " + method));
     }
 }
 
@@ -115,4 +122,54 @@ TEST_CASE("cvode: a case naming cvode_bdf loads once registered, and a step neve
   Eigen::VectorXd q = s.q, qd = s.qd;
   integ->interpolate(s.t, q, qd);
   CHECK((q - s.q).norm() <= 1e-12 * s.q.norm());
+}
+
+TEST_CASE("cvode dense output inside a step: the exact modal solution of a held beam, as accurate as the step ends") {
+  // Free vibration at fixed length (n = 4): lti_solution() is exact. The
+  // interpolant is evaluated at the middle of every step and compared with it,
+  // relative to the peak tip deflection, next to the step ends' own error.
+  const std::string path = test::repo_path("cases/stress/free_vibration_1000s.json");
+  for (std::string method : {"cvode_bdf", "cvode_adams"}) {
+    const Model m = load_case(path, {"duration=1", "solver.method=" + method, "solver.rtol=1e-8", "solver.atol=1e-11"});
+    const auto sol = lti_solution(m);
+    REQUIRE(sol.has_value());
+    auto integ = make_integrator(m);
+    State s = initial_state(m);
+    REQUIRE(integ->begin_segment(s, m.duration).ok);
+    const double peak = std::abs(m.initial_tip_deflection);
+    const int tip = m.dofs - 2;
+    Eigen::VectorXd q = s.q, qd = s.qd, qx, qdx;
+    // The error carried along from the step ends cancels in the defect
+    // e(t_mid) - (e(t0) + e(t1)) / 2 (e = run - exact): what is left is the
+    // interpolant's own error, next to that of a straight line between the ends.
+    double e0 = 0.0, end_err = 0.0, defect = 0.0, defect_linear = 0.0, rate_err = 0.0, rate_peak = 0.0;
+    double w0 = s.q[tip];
+    int steps = 0;
+    while (s.t < m.duration && steps < 100000) {
+      const double t0 = s.t;
+      REQUIRE(integ->step(s).ok);
+      ++steps;
+      sol->state(s.t, qx, qdx);
+      const double e1 = s.q[tip] - qx[tip], w1 = s.q[tip];
+      end_err = std::max(end_err, std::abs(e1) / peak);
+      const double tm = 0.5 * (t0 + s.t);
+      integ->interpolate(tm, q, qd);
+      sol->state(tm, qx, qdx);
+      defect = std::max(defect, std::abs(q[tip] - qx[tip] - 0.5 * (e0 + e1)) / peak);
+      defect_linear = std::max(defect_linear, std::abs(0.5 * (w0 + w1) - qx[tip] - 0.5 * (e0 + e1)) / peak);
+      rate_err = std::max(rate_err, std::abs(qd[tip] - qdx[tip]));
+      rate_peak = std::max(rate_peak, std::abs(qdx[tip]));
+      e0 = e1, w0 = w1;
+    }
+    rate_err /= rate_peak;
+    INFO(method << ": " << steps << " steps; tip error / peak at the step ends " << end_err << "; mid-step defect "
+                << defect << " (a straight line: " << defect_linear << "); tip rate mid-step " << rate_err
+                << " of its peak");
+    // Measured: cvode_bdf defect 1.1e-9 (line 4.3e-6), rate 1.9e-5; cvode_adams 3.2e-9 (2.1e-5), 2.5e-6.
+    const bool bdf = method == "cvode_bdf";
+    CHECK(s.t == m.duration);
+    CHECK(defect < (bdf ? 5e-9 : 1.5e-8));
+    CHECK(defect < 1e-3 * defect_linear);
+    CHECK(rate_err < (bdf ? 1e-4 : 1e-5));
+  }
 }
