@@ -15,7 +15,16 @@ namespace slidelink::test {
 long allocation_count() { return g_allocs.load(std::memory_order_relaxed); }
 }  // namespace slidelink::test
 
+// GCC says __SANITIZE_ADDRESS__, clang __has_feature(address_sanitizer).
 #if defined(__SANITIZE_ADDRESS__)
+#define SLIDELINK_TEST_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define SLIDELINK_TEST_ASAN 1
+#endif
+#endif
+
+#if defined(SLIDELINK_TEST_ASAN)
 // From compiler-rt's sanitizer/allocator_interface.h (GCC 12 ships no such header).
 extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*)(const volatile void*, std::size_t),
                                                          void (*)(const volatile void*));
