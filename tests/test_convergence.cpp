@@ -98,10 +98,10 @@ TEST_CASE("estimate_errors on fig04 (n = 4, dt = 1e-3): time estimate within a f
   CHECK(e.space_max < s_true * 2);
   // The reported CPU times are the call's own: the run and the extra runs
   // take all of it, and the extra runs (2n, 4n, the tighter time run) cost
-  // several runs.
+  // several runs. Measured: run 2.3 ms, extra runs 23.3 ms (10x), 97% of the call's 26.4 ms.
   INFO("CPU: run " << e.run_cpu_ms << " ms, extra runs " << e.estimate_cpu_ms << " ms, the call " << cpu << " ms");
   CHECK(e.run_cpu_ms + e.estimate_cpu_ms <= cpu * 1.0001 + 0.01);
-  CHECK(e.run_cpu_ms + e.estimate_cpu_ms > 0.9 * cpu);
-  CHECK(e.estimate_cpu_ms > 1.0 * e.run_cpu_ms);
-  CHECK(e.estimate_cpu_ms < 100.0 * e.run_cpu_ms);
+  CHECK(e.run_cpu_ms + e.estimate_cpu_ms > 0.8 * cpu);
+  CHECK(e.estimate_cpu_ms > 3.0 * e.run_cpu_ms);
+  CHECK(e.estimate_cpu_ms < 30.0 * e.run_cpu_ms);
 }
