@@ -124,7 +124,7 @@ TEST_CASE("cvode: a case naming cvode_bdf loads once registered, and a step neve
   CHECK((q - s.q).norm() <= 1e-12 * s.q.norm());
 }
 
-TEST_CASE("cvode dense output inside a step: the exact modal solution of a held beam, as accurate as the step ends") {
+TEST_CASE("cvode dense output inside a step against the exact modal solution of a held beam: its own error 1e-3 of a straight line's") {
   // Free vibration at fixed length (n = 4): lti_solution() is exact. The
   // interpolant is evaluated at the middle of every step and compared with it,
   // relative to the peak tip deflection, next to the step ends' own error.
