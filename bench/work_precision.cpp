@@ -251,14 +251,6 @@ void plot_case(const CaseResult& c, bool total, const std::string& path) {
 }
 #endif
 
-// The Method whose to_string() is name (names come from the list above).
-Method method_named(const std::string& name) {
-  for (Method x : {Method::generalized_alpha, Method::dopri5, Method::cvode_bdf, Method::cvode_adams, Method::radau5,
-                   Method::radau9})
-    if (name == to_string(x)) return x;
-  std::fprintf(stderr, "work_precision: unknown method %s\n", name.c_str());
-  std::exit(2);
-}
 
 }  // namespace
 

@@ -49,30 +49,36 @@ std::string at_time(const std::string& cause, double t) {
   return cause + buf;
 }
 
-// The worst axial compression of the run so far, to tell a beam that buckles
-// (physics) from an integrator that fails (numerics) when a run breaks down.
-struct BucklingWatch {
-  double ratio = 0.0, t = 0.0;
-  AxialLoad load;
-  void update(const Model& m, double time) {
-    const AxialLoad a = exit_axial_load(m, arm_kinematics(m, time));
-    if (a.buckling_ratio > ratio) ratio = a.buckling_ratio, t = time, load = a;
-  }
-  std::string classify(const std::string& cause) const {
-    char buf[256];
-    if (ratio > 1.0) {
-      std::snprintf(buf, sizeof buf,
-                    "physical instability: axial compression %.4g N at the exit exceeded the buckling "
-                    "load %.4g N (ratio %.3g, worst at t = %.6g s); then ",
-                    -load.tension, load.critical, ratio, t);
-      return buf + cause;
-    }
-    std::snprintf(buf, sizeof buf, "numerical failure (axial load stayed below buckling: ratio %.3g): ", ratio);
+}  // namespace
+
+void BucklingWatch::update(const Model& m, double time) {
+  const AxialLoad a = exit_axial_load(m, arm_kinematics(m, time));
+  if (a.buckling_ratio > ratio) ratio = a.buckling_ratio, t = time, load = a;
+}
+
+std::string BucklingWatch::classify(const std::string& cause) const {
+  char buf[256];
+  if (ratio > 1.0) {
+    std::snprintf(buf, sizeof buf,
+                  "physical instability: axial compression %.4g N at the exit exceeded the buckling "
+                  "load %.4g N (ratio %.3g, worst at t = %.6g s); then ",
+                  -load.tension, load.critical, ratio, t);
     return buf + cause;
   }
-};
+  std::snprintf(buf, sizeof buf, "numerical failure (axial load stayed below buckling: ratio %.3g): ", ratio);
+  return buf + cause;
+}
 
-}  // namespace
+void BucklingWatch::report(const std::string& cause, RunResult& res) const {
+  res.ok = false;
+  res.failure = classify(cause);
+  res.physical = ratio > 1.0;
+}
+
+void BucklingWatch::summarise(RunResult& res) const {
+  res.buckling_ratio = ratio;
+  res.buckling_t = t;
+}
 
 RunResult simulate(const Model& m, double interval, const Observer& observe) {
   if (m.beam.discretisation == Discretisation::spectral) return spectral::simulate(m, interval, observe);
@@ -132,15 +138,12 @@ RunResult simulate(const Model& m, double interval, const Observer& observe, Int
       }
     }
     if (!o.ok) {
-      res.ok = false;
-      res.failure = buckling.classify(at_time(o.cause, s.t));
-      res.physical = buckling.ratio > 1.0;
+      buckling.report(at_time(o.cause, s.t), res);
       break;
     }
   }
   res.t_end = s.t;
-  res.buckling_ratio = buckling.ratio;
-  res.buckling_t = buckling.t;
+  buckling.summarise(res);
   const int segments = res.stats.segments;  // counted here, not by the integrator
   res.stats = integ.stats();
   res.stats.segments = segments;

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "core/kinematics.hpp"
+#include "core/assemble.hpp"
 #include "core/state.hpp"
 
 namespace slidelink {
@@ -44,6 +45,18 @@ struct RunResult {
   double buckling_ratio = 0;  // worst axial compression / buckling load over the run
   double buckling_t = 0;      // when it was worst [s]
   RunStats stats;
+};
+
+// The worst axial compression of a run so far, to tell a beam that buckles
+// (physics) from an integrator that fails (numerics) when a run breaks down.
+struct BucklingWatch {
+  double ratio = 0.0, t = 0.0;  // worst compression / buckling load, and when [s]
+  AxialLoad load;               // the axial load then
+  void update(const Model& m, double time);
+  // The cause prefixed by the diagnosis: "physical instability: ..." or "numerical failure (...)".
+  std::string classify(const std::string& cause) const;
+  void report(const std::string& cause, RunResult& res) const;  // res fails with classify(cause)
+  void summarise(RunResult& res) const;                         // res.buckling_ratio, buckling_t
 };
 
 // Static tip-load shape scaled to the initial tip deflection, rates zero.

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 
 
 namespace slidelink::test {
@@ -27,11 +28,11 @@ double max_diff(const std::vector<double>& a, const std::vector<double>& b) {
   return d;
 }
 
-std::string repo_path(const std::string& rel) { return std::string(SLIDELINK_SOURCE_DIR) + "/" + rel; }
-
-nlohmann::json case_json(const std::string& rel) {
-  std::ifstream in(repo_path(rel));
+nlohmann::json read_case(const std::string& path) {
+  std::ifstream in(path);
   return nlohmann::json::parse(in);
 }
+
+std::string repo_path(const std::string& rel) { return std::string(SLIDELINK_SOURCE_DIR) + "/" + rel; }
 
 }  // namespace slidelink::test

@@ -27,6 +27,9 @@ inline nlohmann::json held_case(double L) {
   return j;
 }
 
+// A case file's JSON (for variants --set cannot express, such as gravity).
+nlohmann::json read_case(const std::string& path);
+
 inline Model model_of(nlohmann::json j, const std::vector<std::string>& sets = {}) {
   apply_overrides(j, sets);
   return model_from_json(j);
@@ -48,8 +51,5 @@ Trace run_trace(const Model& m, double interval = -1.0, bool energy = false);
 double max_diff(const std::vector<double>& a, const std::vector<double>& b);
 
 std::string repo_path(const std::string& rel);  // path inside the source tree
-
-// A case file of the source tree as JSON, for variants --set cannot express (arrays: gravity).
-nlohmann::json case_json(const std::string& rel);
 
 }  // namespace slidelink::test

@@ -55,17 +55,17 @@ TEST_CASE("every case x every scalar key x {0, -1, 1e308, 1e-308, nan, inf, \"\"
             ++refused;
             continue;
           }
-          // Loaded: a short run must end cleanly, ok or with a diagnosis. The
-          // short duration is a variant that may itself be refused (a slide
-          // that leaves the beam later): then the whole run is the check.
+          // Loaded: a short run must end cleanly, ok or with a diagnosis.
+          const std::string what = entry.path().filename().string() + " " + key + "=" + v;
           std::optional<Model> short_run;
           try {
             short_run.emplace(vary(*loaded, {setting("duration", std::min(loaded->duration, 0.02)),
                                              setting("output.interval", std::min(loaded->output_interval, 0.02))}));
-          } catch (const LoadError&) {
+          } catch (const LoadError& e) {
+            FAIL_CHECK(what << " loaded, then refused once shortened: " << std::string(e.what()));
+            continue;
           }
-          const Model& m = short_run ? *short_run : *loaded;
-          const std::string what = entry.path().filename().string() + " " + key + "=" + v;
+          const Model& m = *short_run;
           try {
             const RunResult r = simulate(m, m.output_interval, nullptr);
             INFO(what << ": " << r.failure);

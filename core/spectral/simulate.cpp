@@ -224,6 +224,8 @@ RunResult simulate(const Model& m, double interval, const Observer& observe) {
   };
   if (observe) emit(0.0, st.a, st.v);
   next = 1;
+  BucklingWatch watch;  // a failure is diagnosed as physics or numerics, as for the FE runs
+  watch.update(m, 0.0);
 
   // Segments end where a joint's motion starts or stops (the third derivative jumps there).
   std::vector<double> ends = m.profile_breaks;
@@ -242,17 +244,17 @@ RunResult simulate(const Model& m, double interval, const Observer& observe) {
       const bool last = h > 0.9 * left;
       const double hs = last ? left : h;
       if (hs < m.solver.h_min) {
-        res.ok = false, res.failure = at_time("step-size collapse (h below solver.h_min)", st.t);
+        watch.report(at_time("step-size collapse (h below solver.h_min)", st.t), res);
         break;
       }
       if (res.stats.steps + res.stats.rejected >= m.solver.max_steps) {
-        res.ok = false, res.failure = at_time("step limit solver.max_steps reached", st.t);
+        watch.report(at_time("step limit solver.max_steps reached", st.t), res);
         break;
       }
       const double err = st.attempt(hs);
       ++res.stats.rhs_evals;
       if (!std::isfinite(err)) {
-        res.ok = false, res.failure = at_time("non-finite state (NaN/Inf)", st.t);
+        watch.report(at_time("non-finite state (NaN/Inf)", st.t), res);
         break;
       }
       const double grow = 0.9 * std::pow(std::max(err, 1e-10), -1.0 / (tab.s + 1));
@@ -271,8 +273,9 @@ RunResult simulate(const Model& m, double interval, const Observer& observe) {
       h = last ? std::max(h_new, h) : h_new;  // a step cut short to land keeps the proposal
       if (!last && h > hs && h < 1.2 * hs) h = hs;  // keeps the factored blocks (RADAU5's rule)
       rejected = false;
+      watch.update(m, st.t);
       if (std::abs(tip_deflection(B, st.a)) > m.beam.length) {
-        res.ok = false, res.failure = at_time("blow-up (|w| beyond the beam length)", st.t);
+        watch.report(at_time("blow-up (|w| beyond the beam length)", st.t), res);
         break;
       }
       while (next < n_samples) {
@@ -285,6 +288,7 @@ RunResult simulate(const Model& m, double interval, const Observer& observe) {
     if (!res.ok) break;
   }
   res.t_end = st.t;
+  watch.summarise(res);
   res.stats.newton_iters = st.sweeps;
   res.stats.direct_solves = st.coupled;
   return res;
