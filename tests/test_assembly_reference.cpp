@@ -356,7 +356,7 @@ json fig13_loaded() {
 }
 
 // Worst relative error over n = 4, 7 and four instants (transition element
-// present at every one, eps from 0.012 to 0.81 m).
+// present at every one, eps from 0.012 to 0.77 m).
 double worst_lagrangian(const std::string& label, json j, const std::vector<std::string>& sets) {
   apply_overrides(j, sets);
   double worst = 0.0;
