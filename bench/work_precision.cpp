@@ -251,7 +251,6 @@ void plot_case(const CaseResult& c, bool total, const std::string& path) {
 }
 #endif
 
-
 }  // namespace
 
 int main(int argc, char** argv) {

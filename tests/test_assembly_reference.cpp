@@ -311,7 +311,7 @@ Reference reference_at(const Arm& arm, double t, double release) {
 double compare_at(const json& j, double t, std::string* detail) {
   const Model m = test::model_of(j);
   const Arm arm(j);
-  const Reference ref = reference_at(arm, t, m.release_length);
+  const Reference ref = reference_at(arm, t, m.solver.release_length);
   const Kinematics k = arm_kinematics(m, t);
   const MeshStatus s = mesh_status(m, k.L.q, k.L.qd);
   REQUIRE(s.first_active == ref.first);
