@@ -49,6 +49,18 @@ bool frames_fit(const char* cmd, const Model& m, int fps, int& code) {
   return false;
 }
 
+// A case the scene can draw at fps frames per second, or nothing (code set).
+std::optional<Model> load_drawable(const char* cmd, const std::string& path, const std::vector<std::string>& sets,
+                                   int fps, int& code) {
+  std::optional<Model> m = load(cmd, path, sets, code);
+  if (!m) return m;
+  if (m->beam.discretisation == Discretisation::spectral) {  // the scene draws the FE mesh's nodes and elements
+    code = fail(cmd, "beam.discretisation: spectral runs are not drawn (plot and run take them)", bad_input);
+    return std::nullopt;
+  }
+  if (!frames_fit(cmd, *m, fps, code)) return std::nullopt;
+  return m;
+}
 
 int cmd_render(const RenderArgs& a) {
   const char* cmd = "slidelink render";
@@ -60,12 +72,9 @@ int cmd_render(const RenderArgs& a) {
   if (a.magnify < 0.0 || !std::isfinite(a.magnify)) return fail(cmd, "--magnify must be positive", bad_input);
   if (a.mp4.empty() && a.png_dir.empty()) return fail(cmd, "give --mp4 FILE and/or --png-dir DIR", bad_input);
   int code = ok;
-  const std::optional<Model> loaded = load(cmd, a.case_path, a.sets, code);
+  const std::optional<Model> loaded = load_drawable(cmd, a.case_path, a.sets, a.fps, code);
   if (!loaded) return code;
   const Model& m = *loaded;
-  if (m.beam.discretisation == Discretisation::spectral)  // the scene draws the FE mesh's nodes and elements
-    return fail(cmd, "beam.discretisation: spectral runs are not drawn (plot and run take them)", bad_input);
-  if (!frames_fit(cmd, m, a.fps, code)) return code;
   try {
     // Open the writers before the (possibly long) simulation: a missing encoder fails fast.
     TeeSink sink;
@@ -102,12 +111,9 @@ int cmd_sheet(const SheetArgs& a) {
   if (a.magnify < 0.0 || !std::isfinite(a.magnify)) return fail(cmd, "--magnify must be positive", bad_input);
   o.frames = a.frames, o.columns = a.columns, o.magnify = a.magnify;
   int code = ok;
-  const std::optional<Model> loaded = load(cmd, a.case_path, a.sets, code);
+  const std::optional<Model> loaded = load_drawable(cmd, a.case_path, a.sets, a.fps, code);
   if (!loaded) return code;
   const Model& m = *loaded;
-  if (m.beam.discretisation == Discretisation::spectral)  // the scene draws the FE mesh's nodes and elements
-    return fail(cmd, "beam.discretisation: spectral runs are not drawn (plot and run take them)", bad_input);
-  if (!frames_fit(cmd, m, a.fps, code)) return code;
   try {
     const RunRecord run = record_run(m, 1.0 / a.fps);
     if (!run.ok) return fail(cmd, "numerical failure: " + run.failure + " (no output written)", numerical_failure);

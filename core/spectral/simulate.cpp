@@ -200,6 +200,54 @@ std::string at_time(const char* cause, double t) {
   return buf;
 }
 
+enum class Attempt { accepted, rejected, failed };
+
+// One attempted step toward t_stop with step control (h, rejected carry the
+// controller's state); counts, checks and diagnoses into res.
+Attempt attempt_step(const Model& m, const BasisIntegrals& B, const RadauTableau& tab, double t_stop, Stepper& st,
+                     double& h, bool& rejected, RunResult& res, BucklingWatch& watch) {
+  const double left = t_stop - st.t;
+  // Land on the segment end: stretch a step that would leave a sliver.
+  const bool last = h > 0.9 * left;
+  const double hs = last ? left : h;
+  if (hs < m.solver.h_min) {
+    watch.report(at_time("step-size collapse (h below solver.h_min)", st.t), res);
+    return Attempt::failed;
+  }
+  if (res.stats.steps + res.stats.rejected >= m.solver.max_steps) {
+    watch.report(at_time("step limit solver.max_steps reached", st.t), res);
+    return Attempt::failed;
+  }
+  const double err = st.attempt(hs);
+  ++res.stats.rhs_evals;
+  if (!std::isfinite(err)) {
+    watch.report(at_time("non-finite state (NaN/Inf)", st.t), res);
+    return Attempt::failed;
+  }
+  const double grow = 0.9 * std::pow(std::max(err, 1e-10), -1.0 / (tab.s + 1));
+  if (err > 1.0) {
+    ++res.stats.rejected;
+    h = hs * std::max(0.1, grow);
+    rejected = true;
+    return Attempt::rejected;
+  }
+  st.accept();
+  if (last) st.t = t_stop;  // exactly, so the next segment or sample starts there
+  ++res.stats.steps;
+  res.stats.h_min = res.stats.steps == 1 ? hs : std::min(res.stats.h_min, hs);
+  res.stats.h_max = std::max(res.stats.h_max, hs);
+  const double h_new = hs * std::min(rejected ? 1.0 : 4.0, std::max(0.2, grow));
+  h = last ? std::max(h_new, h) : h_new;  // a step cut short to land keeps the proposal
+  if (!last && h > hs && h < 1.2 * hs) h = hs;  // keeps the factored blocks (RADAU5's rule)
+  rejected = false;
+  watch.update(m, st.t);
+  if (std::abs(tip_deflection(B, st.a)) > m.beam.length) {
+    watch.report(at_time("blow-up (|w| beyond the beam length)", st.t), res);
+    return Attempt::failed;
+  }
+  return Attempt::accepted;
+}
+
 }  // namespace
 
 RunResult simulate(const Model& m, double interval, const Observer& observe) {
@@ -239,45 +287,9 @@ RunResult simulate(const Model& m, double interval, const Observer& observe) {
       // (order 2s - 1), not the collocation polynomial (order s + 1), for a
       // few more steps (docs/performance-notes.md).
       const double t_stop = next < n_samples ? std::min(t_end, next * interval) : t_end;
-      const double left = t_stop - st.t;
-      // Land on the segment end: stretch a step that would leave a sliver.
-      const bool last = h > 0.9 * left;
-      const double hs = last ? left : h;
-      if (hs < m.solver.h_min) {
-        watch.report(at_time("step-size collapse (h below solver.h_min)", st.t), res);
-        break;
-      }
-      if (res.stats.steps + res.stats.rejected >= m.solver.max_steps) {
-        watch.report(at_time("step limit solver.max_steps reached", st.t), res);
-        break;
-      }
-      const double err = st.attempt(hs);
-      ++res.stats.rhs_evals;
-      if (!std::isfinite(err)) {
-        watch.report(at_time("non-finite state (NaN/Inf)", st.t), res);
-        break;
-      }
-      const double grow = 0.9 * std::pow(std::max(err, 1e-10), -1.0 / (tab.s + 1));
-      if (err > 1.0) {
-        ++res.stats.rejected;
-        h = hs * std::max(0.1, grow);
-        rejected = true;
-        continue;
-      }
-      st.accept();
-      if (last) st.t = t_stop;  // exactly, so the next segment or sample starts there
-      ++res.stats.steps;
-      res.stats.h_min = res.stats.steps == 1 ? hs : std::min(res.stats.h_min, hs);
-      res.stats.h_max = std::max(res.stats.h_max, hs);
-      const double h_new = hs * std::min(rejected ? 1.0 : 4.0, std::max(0.2, grow));
-      h = last ? std::max(h_new, h) : h_new;  // a step cut short to land keeps the proposal
-      if (!last && h > hs && h < 1.2 * hs) h = hs;  // keeps the factored blocks (RADAU5's rule)
-      rejected = false;
-      watch.update(m, st.t);
-      if (std::abs(tip_deflection(B, st.a)) > m.beam.length) {
-        watch.report(at_time("blow-up (|w| beyond the beam length)", st.t), res);
-        break;
-      }
+      const Attempt at = attempt_step(m, B, tab, t_stop, st, h, rejected, res, watch);
+      if (at == Attempt::failed) break;
+      if (at == Attempt::rejected) continue;
       while (next < n_samples) {
         const double ts = std::min(T, next * interval);
         if (ts > st.t * (1.0 + 1e-14) + 1e-14) break;
