@@ -91,18 +91,13 @@ InstantTerms instant_terms(const Model& m, const Kinematics& k, const AxialForce
 }
 
 // Element i's rows: bending, geometric stiffness from its own inertia
-// (ka1, ka2) and from the axial force carried through its outer end.
+// (ka1, ka2) and from the axial force `carried` through its outer end.
 void add_element(const Model& m, const MeshStatus& s, const AxialForce& axial, const InstantTerms& t, int i,
-                 double S_i, System& sys) {
+                 double S_i, double carried, System& sys) {
   const ElementMatrices& em = m.em;
   const int r = row_of(s, i);
   Mat4 Ke = bending(m, s, i) + t.K_common;
-  if (t.tension) {
-    // physics.md: the end mass's axial force is in the consistent K_g only.
-    const double S_out = S_i + m.element_length;
-    const double carried = m.formulation == Formulation::paper ? axial.beam(S_out) : axial.total(S_out);
-    Ke += (axial.w2 * S_i - axial.A) * em.ka1 + carried * em.Bn;
-  }
+  if (t.tension) Ke += (axial.w2 * S_i - axial.A) * em.ka1 + carried * em.Bn;
   sys.K.add_block(r, Ke);
   if (t.gyroscopic) sys.D.add_block(r, t.G);
   if (t.forced) {
@@ -112,8 +107,9 @@ void add_element(const Model& m, const MeshStatus& s, const AxialForce& axial, c
   }
 }
 
-void add_segment(const Model& m, const Kinematics& k, const MeshStatus& s, const AxialForce& axial, System& sys) {
-  const SegmentTerms seg = free_segment(m, k, s.transition_free, axial);
+void add_segment(const Model& m, const Kinematics& k, const MeshStatus& s, const AxialForce& axial, double carried,
+                 System& sys) {
+  const SegmentTerms seg = free_segment(m, k, s.transition_free, axial, carried);
   for (int a = 0; a < 2; ++a) {
     sys.f[a] += seg.f[a];
     for (int b = 0; b < 2; ++b) sys.K(a, b) += seg.K(a, b), sys.D(a, b) += seg.D(a, b);
@@ -150,11 +146,17 @@ void assemble_dkf(const Model& m, const Kinematics& k, const MeshStatus& s, Syst
   const AxialForce axial = axial_force(m, k);
   const InstantTerms t = instant_terms(m, k, axial);
   sys.has_D = t.gyroscopic || (m.segment && s.transition >= 0);
-  for (int i = first_element(s); i < m.beam.elements; ++i) {
-    if (is_segment(m, s, i))
-      add_segment(m, k, s, axial, sys);
-    else
-      add_element(m, s, axial, t, i, k.S + i * m.element_length, sys);
+  // From the tip inward, summing the axial force each element passes on;
+  // physics.md: the end mass's part is in the consistent K_g only.
+  double carried = m.formulation == Formulation::paper ? 0.0 : axial.tip;
+  for (int i = m.beam.elements - 1; i >= first_element(s); --i) {
+    const double S_i = k.S + i * m.element_length;
+    if (is_segment(m, s, i)) {
+      add_segment(m, k, s, axial, carried, sys);  // the first element: nothing inboard needs its force
+      continue;
+    }
+    add_element(m, s, axial, t, i, S_i, carried, sys);
+    carried += axial.element(S_i, m.element_length);
   }
   if (m.beam.end_mass != 0.0) add_end_mass(m, k, sys);
 }

@@ -37,6 +37,14 @@ struct AxialForce {
     return rho * (0.5 * w2 * (tip_x1 * tip_x1 - x1 * x1) - A * (tip_x1 - x1));
   }
   double total(double x1) const { return tip + beam(x1); }  // [N]
+  // The same law over one element [S_i, S_i + l]: what it adds to the force
+  // carried inward (the assembly sums these from the tip) [N].
+  double element(double S_i, double l) const { return rho * l * (w2 * (S_i + 0.5 * l) - A); }
+  // Inside a segment from the exit at x1 = origin: the force at origin + a,
+  // given T_b at origin + b (b >= a) [N].
+  double inward(double T_b, double origin, double a, double b) const {
+    return T_b + rho * ((w2 * origin - A) * (b - a) + 0.5 * w2 * (b * b - a * a));
+  }
 };
 // Gravity enters A in the consistent formulation only (paper's assumption 3).
 AxialForce axial_force(const Model& m, const Kinematics& k);

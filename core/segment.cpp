@@ -63,7 +63,7 @@ double free_segment_kinetic_energy(const Model& m, double eps, const Eigen::Vect
   return E;
 }
 
-SegmentTerms free_segment(const Model& m, const Kinematics& k, double eps, const AxialForce& axial) {
+SegmentTerms free_segment(const Model& m, const Kinematics& k, double eps, const AxialForce& axial, double T_out) {
   const double rho = m.beam.mass_per_length, EI = m.beam.EI, Lh = m.hub.length;
   const double V = k.L.qd, Vd = k.L.qdd, w = k.theta_dot, w2 = w * w, wd = k.theta_ddot;
   Mat2 Me = Mat2::Zero(), Pm = Mat2::Zero(), Pp = Mat2::Zero(), Ke = Mat2::Zero(), Kg = Mat2::Zero();
@@ -72,7 +72,7 @@ SegmentTerms free_segment(const Model& m, const Kinematics& k, double eps, const
   for (int g = 0; g < r.n; ++g) {
     const double s = r.x[g], xi = s * eps, wt = r.w[g] * eps;
     const Shape h = shape(s, eps);
-    const double T = axial.total(Lh + xi);  // the end mass, the elements beyond and the segment beyond xi
+    const double T = axial.inward(T_out, Lh, xi, eps);  // outboard load plus the segment beyond xi
     Me += wt * rho * h.N * h.N.transpose();
     Pm += wt * rho * h.N * h.P.transpose();
     Pp += wt * rho * h.P * h.P.transpose();

@@ -30,8 +30,9 @@ struct SegmentTerms {
   Eigen::Vector2d f;  // generalized force [N, N m]
 };
 
-// eps: free length [m]; axial: the axial force law at this instant.
-SegmentTerms free_segment(const Model& m, const Kinematics& k, double eps, const AxialForce& axial);
+// eps: free length [m]; axial: the axial force law at this instant; T_out:
+// the force it gives at the segment's outer end (elements beyond, end mass) [N].
+SegmentTerms free_segment(const Model& m, const Kinematics& k, double eps, const AxialForce& axial, double T_out);
 
 // Mass alone (for the per-segment mass matrix and modal analysis).
 Mat2 free_segment_mass(const Model& m, double eps);

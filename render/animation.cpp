@@ -24,30 +24,10 @@ class FrameQueue {
   explicit FrameQueue(int buffers) : pool_(static_cast<std::size_t>(buffers)) {
     for (auto& img : pool_) free_.push_back(&img);
   }
-  Image* take_free() {
-    std::unique_lock lk(mu_);
-    cv_.wait(lk, [&] { return !free_.empty() || failed_; });
-    if (failed_) return nullptr;
-    Image* p = free_.front();
-    free_.pop_front();
-    return p;
-  }
-  void push_full(Image* p) {
-    { std::lock_guard lk(mu_); full_.push_back(p); }
-    cv_.notify_all();
-  }
-  Image* take_full() {  // nullptr: no more frames
-    std::unique_lock lk(mu_);
-    cv_.wait(lk, [&] { return !full_.empty() || done_ || failed_; });
-    if (failed_ || full_.empty()) return nullptr;
-    Image* p = full_.front();
-    full_.pop_front();
-    return p;
-  }
-  void give_back(Image* p) {
-    { std::lock_guard lk(mu_); free_.push_back(p); }
-    cv_.notify_all();
-  }
+  Image* take_free() { return take_from(free_, false); }
+  void push_full(Image* p) { put(full_, p); }
+  Image* take_full() { return take_from(full_, true); }  // nullptr: no more frames
+  void give_back(Image* p) { put(free_, p); }
   void close() {
     { std::lock_guard lk(mu_); done_ = true; }
     cv_.notify_all();
@@ -58,6 +38,21 @@ class FrameQueue {
   }
 
  private:
+  // Waits for a frame in q (or, if ends_when_done, the end of the stream);
+  // nullptr once the stream failed or ended.
+  Image* take_from(std::deque<Image*>& q, bool ends_when_done) {
+    std::unique_lock lk(mu_);
+    cv_.wait(lk, [&] { return !q.empty() || (ends_when_done && done_) || failed_; });
+    if (failed_ || q.empty()) return nullptr;
+    Image* p = q.front();
+    q.pop_front();
+    return p;
+  }
+  void put(std::deque<Image*>& q, Image* p) {
+    { std::lock_guard lk(mu_); q.push_back(p); }
+    cv_.notify_all();
+  }
+
   std::vector<Image> pool_;  // the frame buffers
   std::deque<Image*> free_, full_;
   std::mutex mu_;
