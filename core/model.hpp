@@ -103,7 +103,7 @@ struct SolverDef {
   StageSolve stage_solve = StageSolve::transformed;  // radau5 / radau9
   int stages = 5;                // spectral: Radau IIA stages (odd; order 2 stages - 1)
   double h_min = 1e-12;         // dopri5 step-size collapse threshold [s]
-  long max_steps = 20'000'000;  // either method, whole run
+  long max_steps = 20'000'000;  // accepted + rejected steps, any method, whole run
 };
 
 // What a case says, validated and with its defaults resolved (core/load.cpp
