@@ -6,24 +6,6 @@
 
 namespace slidelink {
 
-Vec4 hermite_N(double x, double l) {
-  const double s = x / l, s2 = s * s, s3 = s2 * s;
-  return {1.0 - 3.0 * s2 + 2.0 * s3, l * (s - 2.0 * s2 + s3), 3.0 * s2 - 2.0 * s3,
-          l * (s3 - s2)};
-}
-
-Vec4 hermite_dN(double x, double l) {
-  const double s = x / l, s2 = s * s;
-  return {(-6.0 * s + 6.0 * s2) / l, 1.0 - 4.0 * s + 3.0 * s2, (6.0 * s - 6.0 * s2) / l,
-          3.0 * s2 - 2.0 * s};
-}
-
-Vec4 hermite_ddN(double x, double l) {
-  const double s = x / l;
-  return {(-6.0 + 12.0 * s) / (l * l), (-4.0 + 6.0 * s) / l, (6.0 - 12.0 * s) / (l * l),
-          (6.0 * s - 2.0) / l};
-}
-
 namespace {
 struct Rule {
   std::array<double, 8> x{}, w{};  // nodes and weights on [-1, 1]

@@ -12,10 +12,26 @@ using Mat4 = Eigen::Matrix4d;
 using Vec4 = Eigen::Vector4d;
 using Mat2 = Eigen::Matrix2d;
 
-// Shape functions and their x-derivatives at local x on an element of length l.
-Vec4 hermite_N(double x, double l);    // [1, m, 1, m]
-Vec4 hermite_dN(double x, double l);   // [1/m, 1, 1/m, 1]
-Vec4 hermite_ddN(double x, double l);  // [1/m^2, 1/m, 1/m^2, 1/m]
+// Shape functions and their x-derivatives at local x on an element of length l:
+// [1, m, 1, m], [1/m, 1, 1/m, 1], [1/m^2, 1/m, 1/m^2, 1/m]. Inline: the free
+// segment evaluates them at every Gauss point of every assembly.
+inline Vec4 hermite_N(double x, double l) {
+  const double s = x / l, s2 = s * s, s3 = s2 * s;
+  return {1.0 - 3.0 * s2 + 2.0 * s3, l * (s - 2.0 * s2 + s3), 3.0 * s2 - 2.0 * s3,
+          l * (s3 - s2)};
+}
+
+inline Vec4 hermite_dN(double x, double l) {
+  const double s = x / l, s2 = s * s;
+  return {(-6.0 * s + 6.0 * s2) / l, 1.0 - 4.0 * s + 3.0 * s2, (6.0 * s - 6.0 * s2) / l,
+          3.0 * s2 - 2.0 * s};
+}
+
+inline Vec4 hermite_ddN(double x, double l) {
+  const double s = x / l;
+  return {(-6.0 + 12.0 * s) / (l * l), (-4.0 + 6.0 * s) / l, (6.0 - 12.0 * s) / (l * l),
+          (6.0 * s - 2.0) / l};
+}
 
 // Gauss-Legendre nodes and weights on [0, 1]: n points integrate degree 2n - 1 exactly.
 struct QuadratureRule {
