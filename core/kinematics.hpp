@@ -36,7 +36,6 @@ struct AxialForce {
   double beam(double x1) const {
     return rho * (0.5 * w2 * (tip_x1 * tip_x1 - x1 * x1) - A * (tip_x1 - x1));
   }
-  double total(double x1) const { return tip + beam(x1); }  // [N]
   // The same law over one element [S_i, S_i + l]: what it adds to the force
   // carried inward (the assembly sums these from the tip) [N].
   double element(double S_i, double l) const { return rho * l * (w2 * (S_i + 0.5 * l) - A); }
