@@ -149,7 +149,8 @@ TEST_CASE("stress: n from 4 to 256 elements and end masses from 0 to 100 kg run 
   }
   // Measured 3.1e-4 (0 kg), 2.2e-6 (10 kg), 3.7e-7 (100 kg).
   const std::map<double, double> mass_tol = {{0.0, 1e-3}, {10.0, 1e-5}, {100.0, 2e-6}};
-  for (const auto& [me, tol] : mass_tol) {
+  for (const auto& entry : mass_tol) {
+    const double me = entry.first, tol = entry.second;  // not a structured binding: INFO captures it
     const std::string s = "beam.end_mass=" + std::to_string(me);
     const double d = disagreement(test::repo_path("cases/fig06_deploy_endmass.json"), {s, "solver.dt=1e-4"});
     INFO("end mass " << me << " kg: disagreement " << d);

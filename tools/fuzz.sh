@@ -25,7 +25,7 @@ if [ ${#missing[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DSLIDELINK_FUZZ=ON -DSLIDELINK_RENDER=OFF \
-  -DSLIDELINK_BENCH=OFF -DSLIDELINK_SUNDIALS=OFF -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_FLAGS="-O1 -g1" >/dev/null
+  -DSLIDELINK_BENCH=OFF -DSLIDELINK_SUNDIALS=OFF -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_FLAGS="-O1 -g1" -DCMAKE_UNITY_BUILD=ON >/dev/null
 cmake --build build-fuzz --target "${targets[@]}" >/dev/null
 
 fuzz() {  # one target; absolute paths, since fuzz_cli runs its commands in a scratch directory

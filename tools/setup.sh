@@ -22,5 +22,8 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 BUILD_DIR=${BUILD_DIR:-build}
-cmake -S . -B "$BUILD_DIR" -G Ninja ${SLIDELINK_CMAKE_ARGS:-} "$@" >/dev/null
+# A unity build (batches of 8 sources) parses Eigen once per batch: a fresh
+# build takes 0.65x the time (docs/performance-notes.md). SLIDELINK_UNITY=OFF
+# for editing one file at a time.
+cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_UNITY_BUILD="${SLIDELINK_UNITY:-ON}" ${SLIDELINK_CMAKE_ARGS:-} "$@" >/dev/null
 cmake --build "$BUILD_DIR" -j"$(nproc)"

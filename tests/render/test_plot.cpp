@@ -39,8 +39,10 @@ TEST_SUITE("plot") {
     CHECK(ax.y1 >= 5.0);
     // Sample points away from the legend (right top) and crossings: the
     // series colour within 1 px (RGB distance < 40).
-    for (const auto& [s, idx] : {std::pair{&a, 0}, std::pair{&b, 1}})
+    for (const auto& series : {std::pair{&a, 0}, std::pair{&b, 1}})
       for (int i : {20, 55, 130, 210, 260}) {
+        const auto* s = series.first;  // not a structured binding: CHECK_MESSAGE captures it
+        const int idx = series.second;
         const float x = ax.px(s->x[i]), y = ax.py(s->y[i]);
         CHECK_MESSAGE(nearest_colour2(img, x, y, series_colour(idx), 1) < 40 * 40, s->label << " i=" << i);
       }
