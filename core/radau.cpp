@@ -105,7 +105,13 @@ class RadauIIA final : public Integrator {
     }
   }
 
-  static inline const Tableau<S> tb_{};
+  // Built on first use, not at start-up: a run that never steps with Radau
+  // does not pay for it.
+  static const Tableau<S>& tableau() {
+    static const Tableau<S> t;
+    return t;
+  }
+  const Tableau<S>& tb_ = tableau();
   radau::StageSolver<S> stages_;
   radau::StepControl<S> control_;
   radau::DenseOutput<S> dense_;

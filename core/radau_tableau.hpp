@@ -67,14 +67,24 @@ struct Tableau {
       }
       return p1 - p0;
     };
+    // Each f value computed once, and the bisection stopped where it stops
+    // moving: the same nodes as evaluating f afresh for 200 halvings, at a
+    // fraction of the start-up time (docs/performance-notes.md).
     int found = 0;
     constexpr int grid = 4000;
+    LD f_next = f(LD(0) / grid);
     for (int g = 0; g < grid && found < S - 1; ++g) {
       LD lo = LD(g) / grid, hi = LD(g + 1) / grid;
-      if (f(lo) * f(hi) > 0) continue;
+      LD f_lo = f_next;
+      f_next = f(hi);
+      if (f_lo * f_next > 0) continue;
       for (int it = 0; it < 200; ++it) {
-        const LD mid = (lo + hi) / 2;
-        (f(lo) * f(mid) <= 0 ? hi : lo) = mid;
+        const LD mid = (lo + hi) / 2, f_mid = f(mid);
+        const bool left = f_lo * f_mid <= 0;
+        LD& side = left ? hi : lo;
+        if (side == mid) break;  // a fixed point: every later halving is this one
+        side = mid;
+        if (!left) f_lo = f_mid;
       }
       c[found++] = static_cast<double>((lo + hi) / 2);
     }

@@ -5,6 +5,7 @@
 
 #include "core/assemble.hpp"
 #include "core/integrator.hpp"
+#include "core/joint_forces.hpp"
 #include "core/shape.hpp"
 #include "core/spectral/simulate.hpp"
 #include "core/statics.hpp"
@@ -42,6 +43,34 @@ void freeze_entered(State& s, const MeshStatus& next) {
   for (int i = 0; i < next.dof_offset; ++i) s.q[i] = 0.0, s.qd[i] = 0.0;
   s.mesh = next;
 }
+
+// The elastic accelerations at a sample time, for the inverse dynamics. Its
+// own Dynamics: the integrator's last assembly is part of its state.
+class SampleAccelerations {
+ public:
+  explicit SampleAccelerations(const Model& m)
+      : dyn_(m), r_(Eigen::VectorXd::Zero(m.dofs)), qdd_(Eigen::VectorXd::Zero(m.dofs)) {}
+  void begin_segment(const MeshStatus& s) { ready_ = dyn_.begin_segment(s); }
+  // q, qd full size at t; the result full size, frozen entries zero. A
+  // quasi-static (massless) node follows its neighbour: q_o'' = -X q_b''
+  // (the rates of its map X, y are left out).
+  const Eigen::VectorXd& at(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
+    qdd_.setZero();
+    const int N = dyn_.size(), off = dyn_.offset();
+    if (!ready_ || N == 0) return qdd_;
+    dyn_.assemble_at(t);
+    dyn_.residual(q.data() + off, qd.data() + off, r_.data());
+    dyn_.solve_mass(r_.data());
+    qdd_.segment(off, N) = r_.head(N);
+    if (off > dyn_.mesh().dof_offset) qdd_.segment<2>(off - 2) = -dyn_.condensed_X() * r_.head<2>();
+    return qdd_;
+  }
+
+ private:
+  Dynamics dyn_;
+  Eigen::VectorXd r_, qdd_;  // 2(n+1): residual scratch, accelerations [m/s^2, rad/s^2]
+  bool ready_ = false;
+};
 
 std::string at_time(const std::string& cause, double t) {
   char buf[64];
@@ -94,6 +123,8 @@ RunResult simulate(const Model& m, double interval, const Observer& observe, Int
   const long n_samples = static_cast<long>(std::floor(T / interval + 1e-9)) + 1;
   long next = 0;
   Eigen::VectorXd qs = Eigen::VectorXd::Zero(m.dofs), vs = qs;  // sample buffers
+  SampleAccelerations acc(m);
+  double work = 0.0, p_last = 0.0, t_last = 0.0;  // joint work so far, the last sample's power and time
   auto emit = [&](double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
     const Kinematics k = arm_kinematics(m, t);
     MeshStatus ms = s.mesh;
@@ -103,9 +134,19 @@ RunResult simulate(const Model& m, double interval, const Observer& observe, Int
     smp.tip_slope = q[m.dofs - 1];
     smp.elastic_energy = elastic_energy(m, ms, q, v, k.L.qd);
     smp.exit_curvature = shape_at(m, q, m.beam.length - k.L.q + 1e-9 * m.element_length, k.L.q).curv;
+    const InverseDynamics id = inverse_dynamics(m, k, ms, {q, v, acc.at(t, q, v)});
+    smp.joints = id.joints;
+    smp.energy = id.energy;
+    const double p = smp.joints.power(k);
+    if (t > 0.0) work += 0.5 * (p + p_last) * (t - t_last);
+    p_last = p, t_last = t;
+    smp.joint_work = work;
     observe(smp);
   };
-  if (observe) emit(0.0, s.q, s.qd);
+  if (observe) {
+    acc.begin_segment(s.mesh);
+    emit(0.0, s.q, s.qd);
+  }
   next = 1;
 
   BucklingWatch buckling;
@@ -118,6 +159,7 @@ RunResult simulate(const Model& m, double interval, const Observer& observe, Int
     freeze_entered(s, segment_status(m, t_a, t_b));
     s.t = t_a;
     StepOutcome o = integ.begin_segment(s, t_b);
+    if (observe) acc.begin_segment(s.mesh);
     ++res.stats.segments;
     // The step loop: each step is profiles -> assemble -> solve -> integrate.
     while (o.ok && s.t < t_b) {

@@ -2,7 +2,8 @@ find_package(doctest REQUIRED)
 include(${doctest_DIR}/doctest.cmake)
 
 add_executable(core_tests
-  support.cpp test_element.cpp test_kinematics.cpp test_modal_static.cpp test_energy.cpp test_dynamics.cpp test_load.cpp test_stress.cpp alloc_counter.cpp test_convergence.cpp test_modal_reference.cpp test_radau.cpp test_spectral.cpp test_input_sweep.cpp test_assembly_reference.cpp)
+  support.cpp test_element.cpp test_kinematics.cpp test_modal_static.cpp test_energy.cpp test_dynamics.cpp test_load.cpp test_stress.cpp alloc_counter.cpp test_convergence.cpp test_modal_reference.cpp test_radau.cpp test_spectral.cpp test_input_sweep.cpp test_assembly_reference.cpp
+  test_joint_forces.cpp)
 target_link_libraries(core_tests PRIVATE slidelink_core doctest::doctest)
 target_include_directories(core_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(core_tests PRIVATE SLIDELINK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

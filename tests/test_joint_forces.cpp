@@ -1,0 +1,168 @@
+// Inverse dynamics (core/joint_forces.hpp) against answers that share none
+// of its code:
+//  - the rigid limit: with the elastic coordinates frozen, the three joint
+//    forces equal those of a rigid 2R+P arm (shoulder, hub, a rigid rod, the
+//    end mass) by Newton-Euler on each body, with the Jacobians and the
+//    accelerations taken by finite differences of the bodies' positions;
+//  - the power balance of the whole model: along a prescribed run the
+//    system's energy changes by the joints' work (consistent formulation),
+//    to an error that shrinks with the sample spacing.
+#include <doctest/doctest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "core/joint_forces.hpp"
+#include "tests/support.hpp"
+
+using namespace slidelink;
+using nlohmann::json;
+
+namespace {
+
+using V2 = Eigen::Vector2d;
+using V3 = Eigen::Vector3d;
+
+
+// A cycloidal joint motion (case-format.md), written out: value, rate, acceleration at t.
+struct Cycloid {
+  double a, d, T;
+  V3 at(double t) const {
+    const double tau = t / T, c = 2 * M_PI * tau;
+    return {a + d * (tau - std::sin(c) / (2 * M_PI)), d / T * (1 - std::cos(c)), d / (T * T) * 2 * M_PI * std::sin(c)};
+  }
+};
+
+// The rigid arm in joint coordinates p = (theta1, theta2, L).
+struct RigidArm {
+  double ls, Lh, Lt, rho, me, mh, Jh, ms, Js;
+  V2 g;
+  // Body positions for p.
+  V2 hub(const V3& p) const { return ls * V2(std::cos(p[0]), std::sin(p[0])); }
+  V2 axis(const V3& p) const { return {std::cos(p[0] + p[1]), std::sin(p[0] + p[1])}; }
+  V2 rod(const V3& p) const { return hub(p) + (Lh + p[2] - 0.5 * Lt) * axis(p); }  // centre of the rod
+  V2 tip(const V3& p) const { return hub(p) + (Lh + p[2]) * axis(p); }
+  V2 shoulder(const V3& p) const { return 0.5 * hub(p); }
+
+  // Newton-Euler: Q = sum_b J_b^T m_b (a_b - g) + sum_b I_b phi_b'' dphi_b/dp, J_b = dr_b/dp.
+  V3 forces(const V3& p, const V3& pd, const V3& pdd) const {
+    auto traj = [&](double s) -> V3 { return p + s * pd + 0.5 * s * s * pdd; };  // p'' = pdd at s = 0
+    V3 Q = V3::Zero();
+    auto body = [&](V2 (RigidArm::*pos)(const V3&) const, double mass, bool inertia = true) {
+      // Jacobian by fourth-order central differences in each coordinate.
+      Eigen::Matrix<double, 2, 3> J;
+      const double h = 1e-4;
+      for (int c = 0; c < 3; ++c) {
+        V3 e = V3::Zero();
+        e[c] = h;
+        J.col(c) = (8.0 * ((this->*pos)(p + e) - (this->*pos)(p - e)) - ((this->*pos)(p + 2 * e) - (this->*pos)(p - 2 * e))) / (12 * h);
+      }
+      // Acceleration along the trajectory by the fourth-order second difference.
+      const double k = 2e-3;
+      auto r = [&](double s) { return (this->*pos)(traj(s)); };
+      const V2 a = (-r(2 * k) + 16.0 * r(k) - 30.0 * r(0) + 16.0 * r(-k) - r(-2 * k)) / (12 * k * k);
+      Q += J.transpose() * (mass * ((inertia ? a : V2::Zero()) - g));
+    };
+    body(&RigidArm::rod, rho * Lt);
+    body(&RigidArm::tip, me);
+    body(&RigidArm::hub, mh);
+    body(&RigidArm::shoulder, ms, false);  // its weight; its inertia about the ground joint is Js below
+    const double thdd = pdd[0] + pdd[1];
+    Q += (rho * Lt * Lt * Lt / 12.0 + Jh) * thdd * V3(1, 1, 0);  // rod about its centre, hub about its origin
+    Q += Js * pdd[0] * V3(1, 0, 0);  // the shoulder turns about the ground joint
+    return Q;
+  }
+};
+
+json arm_case() {
+  return json::parse(R"({
+    "name": "jf", "beam": {"length": 3.6, "mass_per_length": 4.015, "EI": 756.65, "elements": 8, "end_mass": 2.5},
+    "hub": {"length": 0.2, "mass": 5.0, "inertia": 0.5},
+    "arm": {"shoulder_length": 1.2, "shoulder_mass": 3.0, "shoulder_inertia": 1.7},
+    "joints": {"theta1": {"profile": "cycloidal", "start": 0.3, "delta": 1.1, "time": 2.0},
+               "theta2": {"profile": "cycloidal", "start": -0.4, "delta": 0.9, "time": 2.0},
+               "slide": {"profile": "cycloidal", "start": 1.7, "delta": 0.8, "time": 2.0}},
+    "gravity": [0.4, -9.81], "formulation": "consistent", "duration": 2.0})");
+}
+
+}  // namespace
+
+TEST_CASE("rigid limit: with the elastic coordinates frozen the joint forces are a rigid 2R+P arm's (Newton-Euler, 1e-9)") {
+  for (const std::string formulation : {"consistent", "paper"}) {
+    const json j = arm_case();
+    const Model m = test::model_of(j, {"formulation=" + formulation});
+    const RigidArm arm{1.2, 0.2, 3.6, 4.015, 2.5, 5.0, 0.5, 3.0, 1.7, V2(0.4, -9.81)};
+    const Cycloid c1{0.3, 1.1, 2.0}, c2{-0.4, 0.9, 2.0}, cL{1.7, 0.8, 2.0};
+    const Eigen::VectorXd zero = Eigen::VectorXd::Zero(m.dofs);
+    for (double t : {0.13, 0.61, 1.0, 1.37, 1.88}) {
+      const Kinematics k = arm_kinematics(m, t);
+      const MeshStatus s = mesh_status(m, k.L.q, k.L.qd);
+      const JointForces f = joint_forces(m, k, s, {zero, zero, zero});
+      const V3 a1 = c1.at(t), a2 = c2.at(t), aL = cL.at(t);
+      const V3 Q = arm.forces({a1[0], a2[0], aL[0]}, {a1[1], a2[1], aL[1]}, {a1[2], a2[2], aL[2]});
+      const double scale = Q.cwiseAbs().maxCoeff();
+      INFO(formulation << " t = " << t << ": product " << f.torque1 << " " << f.torque2 << " " << f.slide_force
+                       << ", Newton-Euler " << Q.transpose());
+      // Measured: below 4.6e-11 of the largest force (the differences' round-off).
+      CHECK(std::abs(f.torque1 - Q[0]) < 1e-9 * scale);
+      CHECK(std::abs(f.torque2 - Q[1]) < 1e-9 * scale);
+      CHECK(std::abs(f.slide_force - Q[2]) < 1e-9 * scale);
+    }
+  }
+}
+
+namespace {
+
+// E(t) - E(0) and the joint work W(t), sampled every `interval`.
+struct Balance {
+  std::vector<double> dE, W;
+};
+Balance balance(const Model& m, double interval) {
+  Balance b;
+  double E0 = NAN;
+  const RunResult r = simulate(m, interval, [&](const Sample& s) {
+    if (std::isnan(E0)) E0 = s.energy;
+    b.dE.push_back(s.energy - E0);
+    b.W.push_back(s.joint_work);
+  });
+  REQUIRE(r.ok);
+  return b;
+}
+
+}  // namespace
+
+TEST_CASE("power balance: along a prescribed consistent run the energy changes by the joints' work, shrinking with the sample spacing") {
+  // All three joints move, gravity, end mass, the free segment in the
+  // transition element; no node crosses the exit (a released node starts at
+  // rest, which is not the continuous model's energy).
+  json j = arm_case();
+  j["beam"]["elements"] = 4;
+  j["joints"]["slide"]["delta"] = 0.08;
+  j["initial"] = {{"tip_deflection", -0.01}};
+  j["solver"] = {{"method", "radau9"}, {"rtol", 1e-11}, {"atol", 1e-13}};
+  const Model m = test::model_of(j);
+  REQUIRE(m.mesh_events.empty());
+  const Balance coarse = balance(m, 2e-3), fine = balance(m, 1e-3);
+  REQUIRE(fine.W.size() == 2 * coarse.W.size() - 1);
+  // The trapezoidal work errs by O(dt^2): its Richardson extrapolation
+  // (4 W_fine - W_coarse) / 3 leaves the model's own balance.
+  double work = 0.0, err_coarse = 0.0, err_fine = 0.0, err_richardson = 0.0;
+  for (size_t i = 0; i < coarse.W.size(); ++i) {
+    const double Wc = coarse.W[i], Wf = fine.W[2 * i], dE = fine.dE[2 * i];
+    work = std::max(work, std::abs(Wf));
+    err_coarse = std::max(err_coarse, std::abs(coarse.dE[i] - Wc));
+    err_fine = std::max(err_fine, std::abs(dE - Wf));
+    err_richardson = std::max(err_richardson, std::abs(dE - (4.0 * Wf - Wc) / 3.0));
+  }
+  MESSAGE("|E - E0 - W| over " << work << " J of work: " << err_coarse << " J (samples 2 ms), " << err_fine
+                               << " J (1 ms), " << err_richardson << " J (Richardson)");
+  // Measured: 3.4e-3, 8.4e-4 (ratio 4.02) and 6.7e-6 J (1.9e-8 of the work; at 1 and 0.5 ms
+  // samples 4.1e-7: O(dt^4), the extrapolated quadrature, not the model).
+  CHECK(work > 100.0);
+  CHECK(err_coarse < 1e-5 * 4 * work);
+  CHECK(err_fine < 0.26 * err_coarse);
+  CHECK(err_richardson < 1e-7 * work);
+}
