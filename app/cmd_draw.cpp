@@ -77,11 +77,15 @@ void register_render_commands(CLI::App& app, int& exit_code) {
 
   auto p = std::make_shared<PlotArgs>();
   CLI::App* pc = app.add_subcommand(
-      "plot", "tip deflection [mm] against time for one or more cases, as PNG.\n"
+      "plot", "tip deflection [mm] (or --y QUANTITY) against time for one or more cases, as PNG.\n"
               "Series: CASE [--set K=V]... [--label TEXT] ...; a --set before the first CASE applies to all.");
   pc->add_option("--png", p->png, "output PNG")->required();
   pc->add_option("--size", p->size, "image size WxH")->capture_default_str();
   pc->add_option("--title", p->title, "title (default: the first case's description)");
+  pc->add_option("--y", p->y,
+                 "quantity against time: tip_deflection, torque1, torque2, slide_force, energy, joint_work, "
+                 "elastic_energy")
+      ->capture_default_str();
   pc->allow_extras();  // the series list, parsed in order by parse_series
   pc->callback([p, pc, &exit_code] { auto* f = entry<int(const PlotArgs*, const std::vector<std::string>*)>("slidelink plot", "slidelink_draw_plot");
     const std::vector<std::string> extras = pc->remaining();

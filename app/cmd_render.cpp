@@ -162,11 +162,32 @@ bool parse_series(const std::vector<std::string>& args, std::vector<SeriesSpec>&
   return true;
 }
 
+// What plot --y draws: its axis label and its value at a sample.
+struct PlotQuantity {
+  const char* name;
+  const char* label;
+  double (*value)(const Sample&);
+};
+constexpr PlotQuantity kPlotQuantities[] = {
+    {"tip_deflection", "tip deflection [mm]", [](const Sample& s) { return 1e3 * s.tip_deflection; }},
+    {"torque1", "torque1 [N m]", [](const Sample& s) { return s.joints.torque1; }},
+    {"torque2", "torque2 [N m]", [](const Sample& s) { return s.joints.torque2; }},
+    {"slide_force", "slide force [N]", [](const Sample& s) { return s.joints.slide_force; }},
+    {"energy", "energy of the system [J]", [](const Sample& s) { return s.energy; }},
+    {"joint_work", "work of the joints [J]", [](const Sample& s) { return s.joint_work; }},
+    {"elastic_energy", "elastic energy [J]", [](const Sample& s) { return s.elastic_energy; }},
+};
+
 int cmd_plot(const PlotArgs& a, const std::vector<std::string>& extras) {
   const char* cmd = "slidelink plot";
   PlotOptions po;
   if (!parse_size(a.size, po.width, po.height)) return fail(cmd, "--size '" + a.size + "': expected WxH", bad_input);
   if (a.png.empty()) return fail(cmd, "--png FILE is required", bad_input);
+  const PlotQuantity* quantity = nullptr;
+  for (const PlotQuantity& q : kPlotQuantities)
+    if (a.y == q.name) quantity = &q;
+  if (!quantity) return fail(cmd, "--y '" + a.y + "': not a plotted quantity", bad_input);
+  po.y_label = quantity->label;
   std::vector<SeriesSpec> specs;
   std::string err;
   if (!parse_series(extras, specs, err)) return fail(cmd, err, bad_input);
@@ -189,7 +210,7 @@ int cmd_plot(const PlotArgs& a, const std::vector<std::string>& extras) {
     }
     const RunResult r = simulate(m, m.output_interval, [&](const Sample& smp) {
       s.x.push_back(smp.t);
-      s.y.push_back(1e3 * smp.tip_deflection);
+      s.y.push_back(quantity->value(smp));
     });
     if (!r.ok) return fail(cmd, m.name + ": numerical failure: " + r.failure + " (no plot written)", numerical_failure);
     series.push_back(std::move(s));

@@ -25,6 +25,7 @@ struct SheetArgs {
 
 struct PlotArgs {
   std::string png, size = "1000x620", title;
+  std::string y = "tip_deflection";  // the quantity against time: one of the CSV's sample columns
 };
 
 }  // namespace slidelink::app

@@ -10,7 +10,7 @@ RunRecord record_run(const Model& m, double interval) {
   RunRecord r{m, interval, {}, true, {}};
   r.frames.reserve(static_cast<std::size_t>(std::floor(m.duration / interval)) + 2);
   const RunResult res = simulate(m, interval, [&](const Sample& s) {
-    r.frames.push_back(FrameState{s.t, *s.kin, *s.mesh, *s.q});
+    r.frames.push_back(FrameState{s.t, *s.kin, *s.mesh, *s.q, s.joints});
   });
   r.ok = res.ok;
   r.failure = res.failure;

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "core/joint_forces.hpp"
 #include "core/kinematics.hpp"
 #include "core/mesh.hpp"
 #include "core/model.hpp"
@@ -18,6 +19,7 @@ struct FrameState {
   Kinematics kin;      // rigid motion at t
   MeshStatus mesh;     // node status at t
   Eigen::VectorXd q;   // 2(n+1) nodal elastic coordinates: w [m], w' [rad]
+  JointForces joints;  // what the joints exert at t (core/joint_forces.hpp) [N m, N m, N]
 };
 
 struct RunRecord {

@@ -258,6 +258,10 @@ void SceneRenderer::panel_status(Canvas& canvas, std::size_t k) const {
     ImGui::TextUnformatted("transition element: none");
   ImGui::Text("\u03b8\u2081 = %.2f\u00b0   \u03b8\u2082 = %.2f\u00b0", f.kin.theta1.q * 180.0 / M_PI,
               f.kin.theta2.q * 180.0 / M_PI);
+  if (!std::isnan(f.joints.torque1)) {  // inverse dynamics: what the joints exert
+    ImGui::Text("\u03c4\u2081 = %+.2f N m   \u03c4\u2082 = %+.2f N m", f.joints.torque1, f.joints.torque2);
+    ImGui::Text("slide force = %+.2f N", f.joints.slide_force);
+  }
   ImGui::TextUnformatted(mag_text_.c_str());
   ImGui::Text("%d elements, %s formulation", m.beam.elements, to_string(m.formulation));
 }

@@ -14,6 +14,7 @@ check "CSV header starts with t,free_length,tip_deflection" 'head -n1 "$tmp/ok.c
 check "801 data rows for 4 s at 0.005 s" '[ $(($(wc -l < "$tmp/ok.csv") - 1)) = 801 ]'
 check "first row is t=0 with the initial deflection" 'sed -n 2p "$tmp/ok.csv" | grep -q "^0,1.8,-5.0*e-03"'
 check "no NaN in the CSV" '! grep -qi nan "$tmp/ok.csv"'
+check "the inverse dynamics columns follow (issue 14)" 'head -n1 "$tmp/ok.csv" | grep -q ",torque1,torque2,slide_force,energy,joint_work$"'
 check "no temporary left behind" '[ -z "$(ls -A "$tmp" | grep tmp)" ]'
 
 expect2() {  # name, json text, expected key in the message
@@ -68,6 +69,10 @@ check "--help maps none of them" '[ $rc = 0 ] && ! grep "calling init" "$tmp/lib
 if "$bin" --help | grep -q contact-sheet; then
   LD_DEBUG=files "$bin" plot "$cases/fig04_deploy.json" --png "$tmp/p.png" 2> "$tmp/libs"; rc=$?
   check "plot opens the render module and writes its PNG" '[ $rc = 0 ] && [ -s "$tmp/p.png" ] && grep "calling init" "$tmp/libs" | grep -q slidelink_draw'
+  "$bin" plot "$cases/fig07_deploy_rotate.json" --y torque2 --png "$tmp/t2.png"; rc=$?
+  check "plot --y torque2 writes its PNG" '[ $rc = 0 ] && [ -s "$tmp/t2.png" ]'
+  "$bin" plot "$cases/fig07_deploy_rotate.json" --y torque9 --png "$tmp/t9.png" 2> "$tmp/err"; rc=$?
+  check "plot --y with an unknown quantity: exit 2, named, no PNG" '[ $rc = 2 ] && grep -q torque9 "$tmp/err" && [ ! -e "$tmp/t9.png" ]'
 fi
 
 # Interrupted work leaves nothing half-written and earlier outputs untouched (issue 13).

@@ -28,7 +28,7 @@ RunRecord synthetic_record(const Model& m, const std::vector<double>& times,
   RunRecord r{m, times.size() > 1 ? times[1] - times[0] : 1.0, {}, true, {}};
   for (double t : times) {
     const Kinematics k = arm_kinematics(m, t);
-    r.frames.push_back(FrameState{t, k, mesh_status(m, k.L.q), q_of_t(t)});
+    r.frames.push_back(FrameState{t, k, mesh_status(m, k.L.q), q_of_t(t), JointForces{NAN, NAN, NAN}});
   }
   return r;
 }
