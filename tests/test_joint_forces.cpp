@@ -166,3 +166,26 @@ TEST_CASE("power balance: along a prescribed consistent run the energy changes b
   CHECK(err_fine < 0.26 * err_coarse);
   CHECK(err_richardson < 1e-7 * work);
 }
+
+TEST_CASE("power balance, paper formulation: the mismatch its convective velocity leaves, reported") {
+  // The paper's elastic rows come from its S' u' velocity (physics.md
+  // section 5), the rigid rows here from the material one: energy and work
+  // need not agree. Reported, and bounded within 6x of what it measures.
+  json j = arm_case();
+  j["beam"]["elements"] = 4;
+  j["joints"]["slide"]["delta"] = 0.08;
+  j["initial"] = {{"tip_deflection", -0.01}};
+  j["formulation"] = "paper";
+  j["solver"] = {{"method", "radau9"}, {"rtol", 1e-11}, {"atol", 1e-13}};
+  const Model m = test::model_of(j);
+  const Balance coarse = balance(m, 2e-3), fine = balance(m, 1e-3);
+  double work = 0.0, err = 0.0;
+  for (size_t i = 0; i < coarse.W.size(); ++i) {
+    work = std::max(work, std::abs(fine.W[2 * i]));
+    err = std::max(err, std::abs(fine.dE[2 * i] - (4.0 * fine.W[2 * i] - coarse.W[i]) / 3.0));
+  }
+  MESSAGE("paper formulation: |E - E0 - W| up to " << err << " J over " << work << " J of work");
+  // Measured: 0.29 J over 327 J (8.9e-4 of the work).
+  CHECK(std::isfinite(err));
+  CHECK(err < 5e-3 * work);
+}
