@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "core/assemble.hpp"
 #include "core/joint_forces.hpp"
 #include "tests/support.hpp"
 
@@ -188,4 +189,65 @@ TEST_CASE("power balance, paper formulation: the mismatch its convective velocit
   // Measured: 0.29 J over 327 J (8.9e-4 of the work).
   CHECK(std::isfinite(err));
   CHECK(err < 5e-3 * work);
+}
+
+TEST_CASE("reciprocity: the joint forces' elastic accelerations are the assembled elastic rows' joint accelerations (one symmetric mass matrix)") {
+  // A Lagrangian system has one symmetric mass matrix: d Q_j / d q''_k (the
+  // rigid rows, core/joint_forces.cpp) must equal d R_k / d p''_j, R the
+  // elastic rows M q'' + D q' + K q - f as core/assemble.cpp builds them (the
+  // geometric stiffness carries S'' and a_par). Both sides are affine in the
+  // accelerations, so unit steps measure them exactly.
+  json j = arm_case();
+  j["beam"]["elements"] = 6;
+  const Model m = test::model_of(j);
+  const double t = 0.77;
+  const Kinematics k = arm_kinematics(m, t);
+  const MeshStatus s = mesh_status(m, k.L.q, k.L.qd);
+  REQUIRE(s.transition >= 0);
+  REQUIRE(!s.quasi_static);
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(m.dofs), qd = q, qdd = q;
+  for (int i = s.dof_offset; i < m.dofs; ++i) {  // a smooth deflection with rates
+    q[i] = 1e-2 * std::sin(0.7 * i + 0.3);
+    qd[i] = 3e-2 * std::cos(1.3 * i);
+  }
+  // Elastic rows' residual at kinematics kk (M q'' left out: it does not depend on p'').
+  auto elastic = [&](const Kinematics& kk) {
+    System sys(m);
+    assemble_mass(m, s, sys.M);  // sizes the system to the active DOFs
+    assemble_dkf(m, kk, s, sys);
+    const int N = s.active_dofs, off = s.dof_offset;
+    Eigen::VectorXd r(N), qa = q.segment(off, N), va = qd.segment(off, N), Kq(N), Dv(N);
+    sys.K.multiply(qa.data(), Kq.data());
+    sys.D.multiply(va.data(), Dv.data());
+    r = Kq + Dv - sys.f.head(N);
+    return r;
+  };
+  // The motion with joint j's acceleration one unit higher.
+  auto bumped = [&](int jj) {
+    Kinematics b = k;
+    const V2 r_perp(-std::sin(k.theta1.q), std::cos(k.theta1.q));
+    if (jj == 0) b.theta1.qdd += 1, b.theta_ddot += 1, b.o_ddot += m.arm.shoulder_length * r_perp;
+    if (jj == 1) b.theta2.qdd += 1, b.theta_ddot += 1;
+    if (jj == 2) b.L.qdd += 1;
+    b.a_par = b.o_ddot.dot(b.e1), b.a_perp = b.o_ddot.dot(b.e2);
+    return b;
+  };
+  const Eigen::VectorXd R0 = elastic(k);
+  const JointForces Q0 = joint_forces(m, k, s, {q, qd, qdd});
+  double worst = 0.0, scale = 0.0;
+  for (int jj = 0; jj < 3; ++jj) {
+    const Eigen::VectorXd dR = elastic(bumped(jj)) - R0;  // d R / d p''_j, N
+    for (int a = 0; a < s.active_dofs; ++a) {
+      Eigen::VectorXd unit = Eigen::VectorXd::Zero(m.dofs);
+      unit[s.dof_offset + a] = 1.0;
+      const JointForces Q1 = joint_forces(m, k, s, {q, qd, unit});
+      const double dQ = jj == 0 ? Q1.torque1 - Q0.torque1 : jj == 1 ? Q1.torque2 - Q0.torque2 : Q1.slide_force - Q0.slide_force;
+      worst = std::max(worst, std::abs(dQ - dR[a]));
+      scale = std::max(scale, std::abs(dR[a]));
+    }
+  }
+  MESSAGE("mass-matrix reciprocity: worst |dQ/dq'' - dR/dp''| " << worst << " against " << scale);
+  CHECK(scale > 1.0);
+  // Measured: 7.0e-12 against 12.0 (5.9e-13).
+  CHECK(worst < 5e-12 * scale);
 }
