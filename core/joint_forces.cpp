@@ -51,19 +51,23 @@ Jet shortening(Jet x, Slope&& slope) {
 }
 
 // The free segment's field (core/segment.hpp): outer-node Hermite functions
-// on [0, eps] from the exit; xi is the hub-frame distance from the exit.
+// on [0, eps] from the exit, at s = xi / eps (xi the hub-frame distance
+// from the exit). One division per field: the inner points of a point's
+// shortening sit at tau s.
 struct SegmentField {
-  Jet eps, w, th;  // free length, outer node's displacement and slope
-  Jet u(Jet xi) const {
-    const Jet s = xi / eps, s2 = s * s, s3 = s2 * s;
+  Jet eps, inv_eps, w, th;  // free length and its inverse, outer node's displacement and slope
+  SegmentField(Jet e, Jet w_, Jet th_) : eps(e), inv_eps(Jet{1.0, 0.0, 0.0} / e), w(w_), th(th_) {}
+  Jet u(Jet s) const {
+    const Jet s2 = s * s, s3 = s2 * s;
     return (3.0 * s2 - 2.0 * s3) * w + (eps * (s3 - s2)) * th;
   }
-  Jet slope(Jet xi) const {
-    const Jet s = xi / eps, s2 = s * s;
-    return ((6.0 * s - 6.0 * s2) / eps) * w + (3.0 * s2 - 2.0 * s) * th;
+  Jet slope(Jet s) const {
+    const Jet s2 = s * s;
+    return ((6.0 * s - 6.0 * s2) * inv_eps) * w + (3.0 * s2 - 2.0 * s) * th;
   }
-  Jet shortening_at(Jet xi) const {
-    return shortening(xi, [this](Jet x) { return slope(x); });
+  // 1/2 int_0^xi u'^2 = 1/2 s eps int_0^1 u'(tau s)^2 dtau.
+  Jet shortening_at(Jet s) const {
+    return shortening(s * eps, [&](Jet x) { return slope(x * inv_eps); });
   }
 };
 
@@ -127,17 +131,19 @@ void visit_beam(const Model& m, const Kinematics& k, const MeshStatus& s, const 
       const double eps = s.transition_free, inside = l - eps;
       for (int p = 0; p < g.n; ++p) visit(S_i + g.x[p] * inside, rho * g.w[p] * inside, PointState{});
       const int j = 2 * (i + 1);
-      const SegmentField ft{{eps, V, Vd}, dof(j), dof(j + 1)}, fL{{eps, 1.0, 0.0}, dof_L(j), dof_L(j + 1)};
+      const SegmentField ft({eps, V, Vd}, dof(j), dof(j + 1)), fL({eps, 1.0, 0.0}, dof_L(j), dof_L(j + 1));
       for (int p = 0; p < g.n; ++p) {
         const double xi = g.x[p] * eps;  // material point: xi' = eps' = V
+        const Jet s_t = Jet{xi, V, Vd} * ft.inv_eps, s_L = Jet{xi, 1.0, 0.0} * fL.inv_eps;
         PointState st;
-        st.u = ft.u({xi, V, Vd});
-        st.delta = ft.shortening_at({xi, V, Vd});
-        if (partials) st.u_L = fL.u({xi, 1.0, 0.0}).d, st.delta_L = fL.shortening_at({xi, 1.0, 0.0}).d;
+        st.u = ft.u(s_t);
+        st.delta = ft.shortening_at(s_t);
+        if (partials) st.u_L = fL.u(s_L).d, st.delta_L = fL.shortening_at(s_L).d;
         visit(m.hub.length + xi, rho * g.w[p] * eps, st);
       }
-      short_in = ft.shortening_at({eps, V, Vd});
-      if (partials) short_in_L = fL.shortening_at({eps, 1.0, 0.0}).d;
+      const Jet one{1.0, 0.0, 0.0};  // the outer node: s = 1 whatever eps
+      short_in = ft.shortening_at(one);
+      if (partials) short_in_L = fL.shortening_at(one).d;
       continue;
     }
     // A free element, or the paper's full-length transition element (its inner node's entries are zero).
