@@ -178,6 +178,15 @@ AxialLoad exit_axial_load(const Model& m, const Kinematics& k) {
   return a;
 }
 
+double bending_energy(const Model& m, const MeshStatus& s, const Eigen::VectorXd& q) {
+  double E = 0.0;
+  for (int i = first_element(s); i < m.beam.elements && s.active_dofs > 0; ++i) {
+    const Vec4 qe = q.segment<4>(2 * i);
+    E += 0.5 * qe.dot(bending(m, s, i) * qe);
+  }
+  return E;
+}
+
 double elastic_energy(const Model& m, const MeshStatus& s, const Eigen::VectorXd& q,
                       const Eigen::VectorXd& qd, double V) {
   const int n = m.beam.elements;

@@ -33,6 +33,9 @@ void assemble_dkf(const Model& m, const Kinematics& k, const MeshStatus& s, Syst
 // Bending stiffness only (transition element included): statics, frequencies, energy.
 void assemble_bending(const Model& m, const MeshStatus& s, BandMatrix& K);
 
+// 1/2 q^T K_bending q over the free beam (q full size, frozen entries zero). [J]
+double bending_energy(const Model& m, const MeshStatus& s, const Eigen::VectorXd& q);
+
 // Axial force in the beam at the hub exit from the rigid motion (tension
 // positive) and an estimate of how close it is to buckling.
 struct AxialLoad {

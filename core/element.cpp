@@ -95,4 +95,10 @@ Mat2 transition_stiffness(double EI, double eps) {
   return EI / (eps * eps * eps) * K;
 }
 
+Mat2 transition_stiffness_rate(double EI, double eps) {
+  Mat2 K;  // d/deps of [12/eps^3, -6/eps^2; -6/eps^2, 4/eps]
+  K << -36.0 / eps, 12.0, 12.0, -4.0 * eps;
+  return EI / (eps * eps * eps) * K;
+}
+
 }  // namespace slidelink

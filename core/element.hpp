@@ -65,5 +65,7 @@ Mat4 stiffness_closed_form(double EI, double l);
 // Bending stiffness of the outer node of a transition element whose free part
 // is eps long (a cantilever of length eps clamped at the exit). [N/m ...]
 Mat2 transition_stiffness(double EI, double eps);
+// Its rate d/deps: the bending energy's part in the slide force (core/joint_forces.cpp). [N/m^2 ...]
+Mat2 transition_stiffness_rate(double EI, double eps);
 
 }  // namespace slidelink

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "core/assemble.hpp"
 #include "core/element.hpp"
 
 namespace slidelink {
@@ -199,19 +200,11 @@ InverseDynamics inverse_dynamics(const Model& m, const Kinematics& k, const Mesh
     T += dm * (0.5 * (V1 * V1 + V2 * V2) - V1 * (w * u + ded) + 0.5 * w2 * u * u + V2 * (ud - w * de) + 0.5 * ud * ud);
     V -= dm * (go + g1 * x1 - ge1 * de + ge2 * u);
   });
-  // Bending of the free beam; the transition element's over its free length
-  // eps = L - const, whose stiffness EI/eps^3 [12 -6eps; -6eps 4eps^2] changes with L.
-  for (int i = std::max(s.first_active, 0); i < m.beam.elements; ++i) {
-    const Vec4 qe = e.q.segment<4>(2 * i);
-    V += 0.5 * qe.dot(m.em.K * qe);
-  }
+  // Bending; the transition element's stiffness changes with its free length eps = L - const.
+  V += bending_energy(m, s, e.q);
   if (s.transition >= 0) {
-    const double eps = s.transition_free, EI = m.beam.EI;
     const Eigen::Vector2d qo = transition_node(s, e.q);
-    V += 0.5 * qo.dot(transition_stiffness(EI, eps) * qo);
-    Mat2 dK;
-    dK << -36.0 / (eps * eps * eps * eps), 12.0 / (eps * eps * eps), 12.0 / (eps * eps * eps), -4.0 / (eps * eps);
-    QL += 0.5 * EI * qo.dot(dK * qo);
+    QL += 0.5 * qo.dot(transition_stiffness_rate(m.beam.EI, s.transition_free) * qo);
   }
   // The shoulder moves the hub-frame origin: do/dtheta1 = l_s (sin theta2 e1 + cos theta2 e2).
   const double ls = m.arm.shoulder_length, s2 = std::sin(k.theta2.q), c2 = std::cos(k.theta2.q), w1 = k.theta1.qd;
@@ -231,9 +224,5 @@ JointForces joint_forces(const Model& m, const Kinematics& k, const MeshStatus& 
   return inverse_dynamics(m, k, s, e).joints;
 }
 
-double system_energy(const Model& m, const Kinematics& k, const MeshStatus& s, const Eigen::VectorXd& q,
-                     const Eigen::VectorXd& qd) {
-  return inverse_dynamics(m, k, s, {q, qd, qd}).energy;  // qd stands in for the accelerations: energy does not read them
-}
 
 }  // namespace slidelink

@@ -36,17 +36,14 @@ struct ElasticMotion {
 // paper's own convective velocity (S' u') is not in them yet (issue 14).
 JointForces joint_forces(const Model& m, const Kinematics& k, const MeshStatus& s, const ElasticMotion& e);
 
-// Both at once (one pass over the beam): what a run's samples report.
+// Both at once (one pass over the beam): what a run's samples report. The
+// energy: kinetic plus potential of the whole system (shoulder, hub, beam
+// inside and outside the hub, end mass; bending and gravity), to the same
+// second order as the equations.
 struct InverseDynamics {
   JointForces joints;
   double energy = 0.0;  // [J]
 };
 InverseDynamics inverse_dynamics(const Model& m, const Kinematics& k, const MeshStatus& s, const ElasticMotion& e);
-
-// Kinetic plus potential energy of the whole system (shoulder, hub, beam
-// inside and outside the hub, end mass; bending and gravity), truncated at
-// second order in the elastic coordinates like the equations. [J]
-double system_energy(const Model& m, const Kinematics& k, const MeshStatus& s, const Eigen::VectorXd& q,
-                     const Eigen::VectorXd& qd);
 
 }  // namespace slidelink
