@@ -1,6 +1,6 @@
 # core: the simulator. Eigen and nlohmann-json only.
 add_library(slidelink_core STATIC
-  profile.cpp element.cpp model.cpp kinematics.cpp mesh.cpp band.cpp
+  profile.cpp drive.cpp element.cpp model.cpp kinematics.cpp mesh.cpp band.cpp
   assemble.cpp shape.cpp segment.cpp statics.cpp integrator.cpp galpha.cpp dopri.cpp radau.cpp
   simulate.cpp joint_forces.cpp load.cpp csv.cpp atomic_file.cpp
   spectral/basis.cpp spectral/galerkin.cpp spectral/collocation.cpp spectral/simulate.cpp)

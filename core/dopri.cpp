@@ -30,8 +30,8 @@ constexpr double d1 = -12715105075.0 / 11282082432.0, d3 = 87487479700.0 / 32700
 class Dopri5 final : public Integrator {
  public:
   explicit Dopri5(const Model& m)
-      : Integrator(m), k_(Eigen::MatrixXd::Zero(2 * m.dofs, 7)),
-        rc_(Eigen::MatrixXd::Zero(2 * m.dofs, 5)), y0_(Eigen::VectorXd::Zero(2 * m.dofs)),
+      : Integrator(m), k_(Eigen::MatrixXd::Zero(2 * capacity(m), 7)),
+        rc_(Eigen::MatrixXd::Zero(2 * capacity(m), 5)), y0_(Eigen::VectorXd::Zero(2 * capacity(m))),
         y1_(y0_), ys_(y0_) {}
 
   StepOutcome begin_segment(const State& s, double t_end) override {

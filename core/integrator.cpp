@@ -1,6 +1,8 @@
 #include "core/integrator.hpp"
 
 #include <Eigen/LU>
+
+#include "core/joint_forces.hpp"
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -72,8 +74,21 @@ StepOutcome Integrator::start_segment(const State& s, double t_end) {
 }
 
 void Integrator::load(const State& s, double* q, double* v) const {
-  const int off = dyn_.offset();
-  for (int i = 0; i < N_; ++i) q[i] = s.q[off + i], v[i] = s.qd[off + i];
+  const int off = dyn_.offset(), Ne = dyn_.elastic_size();
+  for (int i = 0; i < Ne; ++i) q[i] = s.q[off + i], v[i] = s.qd[off + i];
+  for (int k = 0; k < m_.free_joints; ++k) q[Ne + k] = s.p[m_.free_index[k]], v[Ne + k] = s.pd[m_.free_index[k]];
+}
+
+void Integrator::unpack(double t, const double* qi, const double* vi, Eigen::VectorXd& q, Eigen::VectorXd& qd,
+                        Eigen::Vector3d& p, Eigen::Vector3d& pd) {
+  const int off = dyn_.offset(), Ne = dyn_.elastic_size();
+  q.setZero();
+  qd.setZero();
+  if (qi)
+    for (int i = 0; i < Ne; ++i) q[off + i] = qi[i], qd[off + i] = vi[i];
+  for (int k = 0; k < m_.free_joints; ++k) p[m_.free_index[k]] = qi[Ne + k], pd[m_.free_index[k]] = vi[Ne + k];
+  prescribed_joints(m_, t, p, pd);
+  dyn_.reconstruct(t, q, qd, p, pd);
 }
 
 double Integrator::cut_to_segment_end(double t, double h_prop) const {
@@ -98,13 +113,12 @@ void Integrator::accept_step(double t_new, double h, const double* q, const doub
   t0_ = t_;
   h_last_ = h;
   t_ = s.t = t_new;
-  const int off = dyn_.offset();
-  for (int i = 0; i < N_; ++i) s.q[off + i] = q[i], s.qd[off + i] = v[i];
-  dyn_.reconstruct(s.t, s.q, s.qd);
+  unpack(s.t, q, v, s.q, s.qd, s.p, s.pd);
   record_step(h);
 }
 
 std::string check_state(const Model& m, const State& s) {
+  if (!s.p.allFinite() || !s.pd.allFinite()) return "NaN or Inf in the joint state";
   const double limit = m.beam.length;  // far outside small-deflection theory
   for (int i = 0; i < s.q.size(); ++i) {
     if (!std::isfinite(s.q[i]) || !std::isfinite(s.qd[i])) {
@@ -122,6 +136,11 @@ std::string check_state(const Model& m, const State& s) {
   return {};
 }
 
+Dynamics::Dynamics(const Model& m)
+    : m_(m), full_(m), red_(m), Mf_(m.dofs),
+      g_(Eigen::MatrixXd::Zero(m.free_joints ? m.dofs : 0, 1 + m.free_joints)),
+      qf_(Eigen::VectorXd::Zero(m.dofs)), vf_(qf_), af_(qf_) {}
+
 bool Dynamics::begin_segment(const MeshStatus& s) {
   mesh_ = s;
   cond_ = (s.quasi_static && s.active_dofs >= 4) ? 2 : 0;
@@ -133,8 +152,10 @@ bool Dynamics::begin_segment(const MeshStatus& s) {
   return Mf_.factor();
 }
 
-void Dynamics::assemble_at(double t, bool factor_mass) {
-  kin_ = arm_kinematics(m_, t);
+void Dynamics::assemble_at(double t, bool factor_mass) { assemble_kin(arm_kinematics(m_, t), factor_mass); }
+
+void Dynamics::assemble_kin(const Kinematics& k, bool factor_mass) {
+  kin_ = k;
   update_free_length(m_, mesh_, kin_.L.q);
   if (mass_varies_) {
     assemble_mass(m_, mesh_, full_.M);
@@ -164,7 +185,7 @@ void Dynamics::condense() {
   red_.K.assign_tail(full_.K, cond_);
   red_.D.assign_tail(full_.D, cond_);  // gyroscopic coupling to a massless node dropped
   red_.has_D = full_.has_D;
-  const int N = size();
+  const int N = elastic_size();
   for (int i = 0; i < N; ++i) red_.f[i] = full_.f[i + cond_];
   for (int a = 0; a < 2; ++a) {
     red_.f[a] -= df[a];
@@ -173,16 +194,92 @@ void Dynamics::condense() {
 }
 
 void Dynamics::first_order_rhs(double t, const double* y, double* ydot) {
-  assemble_at(t);
   const int N = size();
   for (int i = 0; i < N; ++i) ydot[i] = y[N + i];
-  residual(y, y + N, ydot + N);
-  solve_mass(ydot + N);
+  accelerations(t, y, y + N, ydot + N);
 }
 
-void Dynamics::reconstruct(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd) {
-  if (!cond_) return;
+void Dynamics::accelerations(double t, const double* q, const double* v, double* a) {
+  if (m_.free_joints) return coupled_accelerations(t, q, v, a);
   assemble_at(t);
+  residual(q, v, a);
+  solve_mass(a);
+}
+
+void Dynamics::expand(const double* x, Eigen::VectorXd& full, bool with_y) const {
+  full.setZero();
+  const int off = offset(), Ne = elastic_size();
+  for (int i = 0; i < Ne; ++i) full[off + i] = x[i];
+  if (!cond_) return;
+  const Eigen::Vector2d xo = -X_ * Eigen::Vector2d(x[0], x[1]) + (with_y ? y_ : Eigen::Vector2d::Zero());
+  full[off - 2] = xo[0], full[off - 1] = xo[1];
+}
+
+// Everything is affine in the accelerations (p'', q''): the elastic residual
+// r = f - D v - K q in p'' (through f and K_g), the rigid rows Q in both. So
+// with a0 = M^{-1} r(p''_F = 0) and g_k = M^{-1} r(e_k) - a0 (free joint k at
+// unit acceleration), q'' = a0 + sum x_k g_k, and the free rows
+// Q_F(x, q''(x)) = tau_F are a free x free system whose columns are
+// Q(e_k, a0 + g_k) - Q(0, a0): 1 + free assemblies and inverse dynamics per
+// evaluation, O(n). A quasi-static node keeps the map X, y of zero free
+// accelerations (docs/coupled-dynamics.md section 6).
+void Dynamics::coupled_accelerations(double t, const double* q, const double* v, double* a) {
+  const int Ne = elastic_size(), nF = m_.free_joints;
+  for (int k = 0; k < nF; ++k) p_[m_.free_index[k]] = q[Ne + k], pd_[m_.free_index[k]] = v[Ne + k];
+  prescribed_joints(m_, t, p_, pd_, &pdd_);
+  for (int k = 0; k < nF; ++k) pdd_[m_.free_index[k]] = 0.0;
+  const Kinematics k0 = arm_kinematics(m_, t, p_, pd_, pdd_);
+  assemble_kin(k0, true);
+  const Eigen::Matrix2d X0 = X_;
+  const Eigen::Vector2d y0 = y_;
+  double* a0 = g_.col(0).data();
+  residual(q, v, a0);
+  solve_mass(a0);
+  expand(q, qf_, true);
+  expand(v, vf_, false);
+  expand(a0, af_, false);
+  const JointForces base = joint_forces(m_, k0, mesh_, {qf_, vf_, af_});
+  const Eigen::Vector3d Q0(base.torque1, base.torque2, base.slide_force);
+  Eigen::Matrix3d S = Eigen::Matrix3d::Identity();  // unused rows stay identity: their x is 0
+  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+  for (int k = 0; k < nF; ++k) {
+    const int j = m_.free_index[k];
+    pdd_[j] = 1.0;
+    const Kinematics kk = arm_kinematics(m_, t, p_, pd_, pdd_);
+    pdd_[j] = 0.0;
+    assemble_dkf(m_, kk, mesh_, full_);  // M does not depend on the accelerations
+    if (cond_) condense();
+    double* gk = g_.col(1 + k).data();
+    residual(q, v, gk);
+    solve_mass(gk);
+    for (int i = 0; i < Ne; ++i) gk[i] -= a0[i], tmp_[i] = a0[i] + gk[i];
+    X_ = X0;  // the quasi-static node's map at zero free accelerations (see above)
+    expand(tmp_.data(), af_, false);
+    const JointForces Qk = joint_forces(m_, kk, mesh_, {qf_, vf_, af_});
+    const Eigen::Vector3d dQ = Eigen::Vector3d(Qk.torque1, Qk.torque2, Qk.slide_force) - Q0;
+    for (int r = 0; r < nF; ++r) S(r, k) = dQ[m_.free_index[r]];
+    rhs[k] = m_.drives[j].force.at(t, p_[j], pd_[j]) - Q0[j];
+  }
+  X_ = X0, y_ = y0;
+  const Eigen::Vector3d x = S.partialPivLu().solve(rhs);
+  for (int i = 0; i < Ne; ++i) {
+    double ai = a0[i];
+    for (int k = 0; k < nF; ++k) ai += x[k] * g_(i, 1 + k);
+    a[i] = ai;
+  }
+  for (int k = 0; k < nF; ++k) a[Ne + k] = x[k], pdd_[m_.free_index[k]] = x[k];
+}
+
+void Dynamics::reconstruct(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd, const Eigen::Vector3d& p,
+                           const Eigen::Vector3d& pd) {
+  if (!cond_) return;
+  if (m_.free_joints) {  // the map at zero free accelerations, as the coupled solve uses it
+    Eigen::Vector3d pp = p, vv = pd, pdd = Eigen::Vector3d::Zero();
+    prescribed_joints(m_, t, pp, vv, &pdd);
+    assemble_kin(arm_kinematics(m_, t, pp, vv, pdd), true);
+  } else {
+    assemble_at(t);
+  }
   const int o = mesh_.dof_offset;
   const Eigen::Vector2d qb(q[o + 2], q[o + 3]), vb(qd[o + 2], qd[o + 3]);
   const Eigen::Vector2d qo = y_ - X_ * qb, vo = -X_ * vb;  // rate: quasi-static, X' neglected
@@ -192,7 +289,7 @@ void Dynamics::reconstruct(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd) {
 
 void Dynamics::residual(const double* q, const double* v, double* r) const {
   const System& sys = system();
-  const int N = size();
+  const int N = elastic_size();
   sys.K.multiply(q, r);
   if (sys.has_D) {
     sys.D.multiply(v, tmp_.data());

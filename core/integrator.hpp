@@ -21,9 +21,15 @@ struct StepOutcome {
 // integrators see. With a quasi-static transition node (MeshStatus::
 // quasi_static) its two DOFs are condensed out: the integrators step only the
 // remaining ones (offset() / size()) and reconstruct() fills the node in.
+//
+// With free joints (docs/coupled-dynamics.md section 6) the integrated
+// coordinates are the elastic ones followed by the free joints' values
+// (Model::free_index order), and their accelerations come from the coupled
+// solve: a bordered system, the banded elastic block plus one row and
+// column per free joint.
 class Dynamics {
  public:
-  explicit Dynamics(const Model& m) : m_(m), full_(m), red_(m), Mf_(m.dofs) {}
+  explicit Dynamics(const Model& m);
   // Assembles and factors M for the segment's mesh status.
   bool begin_segment(const MeshStatus& s);
   // D, K, f at time t (profiles -> assemble -> condense).
@@ -37,21 +43,41 @@ class Dynamics {
   // The first-order form at time t (assembles there): y = [q; v] and
   // ydot = [v; M^{-1}(f - D v - K q)], each 2 size().
   void first_order_rhs(double t, const double* y, double* ydot);
+  // The accelerations of the integrated coordinates q, v at time t (size()
+  // each): M^{-1} r for kinematically driven runs, the coupled solve with
+  // free joints. Assembles at t.
+  void accelerations(double t, const double* q, const double* v, double* a);
   // Fills the condensed node of full-size q, qd from the rest at time t
-  // (assembles at t); no-op without condensation.
-  void reconstruct(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd);
+  // (assembles at t); no-op without condensation. p, pd: the joints then
+  // (free ones read; theta1, theta2, L).
+  void reconstruct(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd, const Eigen::Vector3d& p,
+                   const Eigen::Vector3d& pd);
+  void reconstruct(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd) {
+    reconstruct(t, q, qd, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  }
+  // After accelerations() with free joints: the joints' accelerations
+  // (theta1, theta2, L; prescribed ones from their profiles) [rad/s^2, m/s^2].
+  const Eigen::Vector3d& joint_accelerations() const { return pdd_; }
 
   const System& system() const { return cond_ ? red_ : full_; }
   // The condensed node's map q_o = y - X q_b at the last assembly (quasi-static segments).
   const Eigen::Matrix2d& condensed_X() const { return X_; }
   const Eigen::Vector2d& condensed_y() const { return y_; }
   const MeshStatus& mesh() const { return mesh_; }
-  int size() const { return mesh_.active_dofs - cond_; }        // integrated DOFs
+  int elastic_size() const { return mesh_.active_dofs - cond_; }  // integrated elastic DOFs
+  int size() const { return elastic_size() + m_.free_joints; }    // integrated coordinates
   int offset() const { return mesh_.dof_offset + cond_; }        // their first global index
   const Model& model() const { return m_; }
 
  private:
   void condense();
+  // profiles or joints -> mesh status -> assemble (M too when it varies) -> condense.
+  void assemble_kin(const Kinematics& k, bool factor_mass);
+  // The coupled solve (accelerations() with free joints).
+  void coupled_accelerations(double t, const double* q, const double* v, double* a);
+  // Full-size elastic vector from the integrated elastic entries x (a
+  // condensed node's entries from X: positions get y too when with_y).
+  void expand(const double* x, Eigen::VectorXd& full, bool with_y) const;
 
   const Model& m_;
   System full_;        // M, D, K, f on all active DOFs at the last assembly
@@ -64,6 +90,10 @@ class Dynamics {
   Eigen::Matrix2d X_ = Eigen::Matrix2d::Zero();  // q_o = y - X q_b (node o condensed, b the next node) [1, m]
   Eigen::Vector2d y_ = Eigen::Vector2d::Zero();  // [m, rad]
   mutable Eigen::VectorXd tmp_ = Eigen::VectorXd::Zero(m_.dofs);  // N scratch
+  // The coupled solve's workspace (free joints only; sized once).
+  Eigen::Vector3d p_ = Eigen::Vector3d::Zero(), pd_ = p_, pdd_ = p_;  // joints [rad, m] and rates
+  Eigen::MatrixXd g_;                    // N x (1 + free): M^{-1} r at zero free accelerations, then per unit one
+  Eigen::VectorXd qf_, vf_, af_;         // 2(n+1) full-size elastic q, qd, qdd
 };
 
 // The interface simulate() drives, and the per-segment workspace every method
@@ -83,9 +113,17 @@ class Integrator {
   // Not const: a quasi-static node is reconstructed at t.
   virtual void interpolate(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd) = 0;
   const RunStats& stats() const { return stats_; }
+  const Dynamics& dynamics() const { return dyn_; }
+  // The joints at the last interpolate() (theta1, theta2, L and rates; free
+  // joints from the dense output, prescribed from their profiles).
+  const Eigen::Vector3d& interpolated_p() const { return ip_; }
+  const Eigen::Vector3d& interpolated_pd() const { return ipd_; }
 
  protected:
-  explicit Integrator(const Model& m) : m_(m), dyn_(m) {}
+  explicit Integrator(const Model& m)
+      : m_(m), dyn_(m), oq_(Eigen::VectorXd::Zero(capacity(m))), ov_(oq_) {}
+  // The most integrated coordinates a segment can have.
+  static int capacity(const Model& m) { return m.dofs + m.free_joints; }
 
   // begin_segment's common part: the segment [s.t, t_end], M assembled and
   // factored for s.mesh, N_ set. Copy the state in with load().
@@ -111,12 +149,13 @@ class Integrator {
   // reconstructed at t.
   template <class Fill>
   void write_output(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd, Fill&& fill) {
-    q.setZero();
-    qd.setZero();
-    const int off = dyn_.offset();
-    fill(q.data() + off, qd.data() + off);
-    dyn_.reconstruct(t, q, qd);
+    fill(oq_.data(), ov_.data());
+    unpack(t, oq_.data(), ov_.data(), q, qd, ip_, ipd_);
   }
+  // Integrated q, v (N_ each) at t into full-size q, qd and joints p, pd,
+  // the condensed node reconstructed.
+  void unpack(double t, const double* qi, const double* vi, Eigen::VectorXd& q, Eigen::VectorXd& qd,
+              Eigen::Vector3d& p, Eigen::Vector3d& pd);
   void record_step(double h) {
     ++stats_.steps;
     stats_.h_min = stats_.steps == 1 ? h : std::min(stats_.h_min, h);
@@ -131,6 +170,8 @@ class Integrator {
   double t_end_ = 0.0; // segment end [s]
   double t0_ = 0.0;    // start of the last accepted step [s]
   double h_last_ = 0.0;  // its size [s]
+  Eigen::VectorXd oq_, ov_;  // capacity(): dense output of the integrated coordinates
+  Eigen::Vector3d ip_ = Eigen::Vector3d::Zero(), ipd_ = ip_;  // joints at the last interpolate()
 };
 
 // The integrator the model's solver.method names. Methods implemented outside

@@ -1,6 +1,7 @@
 #include "core/joint_forces.hpp"
 
 #include <cmath>
+#include <optional>
 
 #include "core/assemble.hpp"
 #include "core/element.hpp"
@@ -75,11 +76,12 @@ struct SegmentField {
 // A material element's field at the outer rule's points: the Hermite
 // functions there and the shortening's quadratic forms
 // B_p = int_0^{xi_p} N'^T N', B_l over the whole element (all elements are
-// equal, so one table per call).
+// equal, so one table per element length).
 struct ElementTables {
   Vec4 N[8];
   Mat4 B[8], B_l;
-  explicit ElementTables(double l) {
+  double l;  // the element length they are for [m]
+  explicit ElementTables(double l_) : l(l_) {
     const QuadratureRule& g = outer_rule();
     for (int p = 0; p < g.n; ++p) N[p] = hermite_N(g.x[p] * l, l), B[p] = integral_to(g.x[p] * l, l);
     B_l = integral_to(l, l);
@@ -117,7 +119,11 @@ void visit_beam(const Model& m, const Kinematics& k, const MeshStatus& s, const 
   const double l = m.element_length, rho = m.beam.mass_per_length, V = k.L.qd, Vd = k.L.qdd;
   const int n = m.beam.elements, first = s.first_active;
   const QuadratureRule& g = outer_rule();
-  const ElementTables tab(l);
+  // Built once per element length (every run of a model has one); the
+  // coupled solve calls this several times per evaluation.
+  static thread_local std::optional<ElementTables> cached;
+  if (!cached || cached->l != l) cached.emplace(l);
+  const ElementTables& tab = *cached;
   auto dof = [&](int j) { return Jet{e.q[j], e.qd[j], e.qdd[j]}; };
   auto dof_L = [&](int j) { return Jet{e.q[j], 0.0, 0.0}; };
   Jet short_in;          // shortening at the current element's inner end (time jet)
@@ -175,7 +181,10 @@ Eigen::Vector2d transition_node(const MeshStatus& s, const Eigen::VectorXd& q) {
 
 }  // namespace
 
-InverseDynamics inverse_dynamics(const Model& m, const Kinematics& k, const MeshStatus& s, const ElasticMotion& e) {
+namespace {
+
+template <bool kEnergy>
+InverseDynamics rigid_rows(const Model& m, const Kinematics& k, const MeshStatus& s, const ElasticMotion& e) {
   const bool paper = m.formulation == Formulation::paper;
   const double w = k.theta_dot, w2 = w * w, wd = k.theta_ddot, Sd = k.L.qd, Sdd = k.L.qdd;
   const double g1 = m.gravity.dot(k.e1), g2 = m.gravity.dot(k.e2), go = m.gravity.dot(k.o);
@@ -196,12 +205,13 @@ InverseDynamics inverse_dynamics(const Model& m, const Kinematics& k, const Mesh
     Qth += dm * (x1 * (A2_0 + A2_1 + A2_2) - de * A2e - u * (A1e + A1_1));
     F1 += dm * (A1_0 + A1_1 + A1_2);
     F2 += dm * (A2_0 + A2_1 + A2_2);
+    if (!kEnergy) return;
     const double V1 = v_par + Sd, V2 = v_perp + w * x1;  // rigid velocity, hub frame
     T += dm * (0.5 * (V1 * V1 + V2 * V2) - V1 * (w * u + ded) + 0.5 * w2 * u * u + V2 * (ud - w * de) + 0.5 * ud * ud);
     V -= dm * (go + g1 * x1 - ge1 * de + ge2 * u);
   });
   // Bending; the transition element's stiffness changes with its free length eps = L - const.
-  V += bending_energy(m, s, e.q);
+  if (kEnergy) V += bending_energy(m, s, e.q);
   if (s.transition >= 0) {
     const Eigen::Vector2d qo = transition_node(s, e.q);
     QL += 0.5 * qo.dot(transition_stiffness_rate(m.beam.EI, s.transition_free) * qo);
@@ -220,8 +230,15 @@ InverseDynamics inverse_dynamics(const Model& m, const Kinematics& k, const Mesh
   return r;
 }
 
+}  // namespace
+
+InverseDynamics inverse_dynamics(const Model& m, const Kinematics& k, const MeshStatus& s, const ElasticMotion& e) {
+  return rigid_rows<true>(m, k, s, e);
+}
+
+// The coupled solve's columns need the forces only.
 JointForces joint_forces(const Model& m, const Kinematics& k, const MeshStatus& s, const ElasticMotion& e) {
-  return inverse_dynamics(m, k, s, e).joints;
+  return rigid_rows<false>(m, k, s, e).joints;
 }
 
 

@@ -5,11 +5,34 @@
 namespace slidelink {
 
 Kinematics arm_kinematics(const Model& m, double t) {
+  return arm_kinematics(m, t, evaluate(m.theta1, t), evaluate(m.theta2, t), evaluate(m.slide, t));
+}
+
+Kinematics arm_kinematics(const Model& m, double t, const Eigen::Vector3d& p, const Eigen::Vector3d& pd,
+                          const Eigen::Vector3d& pdd) {
+  const Profile* prof[3] = {&m.theta1, &m.theta2, &m.slide};
+  JointValue v[3];
+  for (int j = 0; j < 3; ++j) v[j] = m.drives[j].free ? JointValue{p[j], pd[j], pdd[j]} : evaluate(*prof[j], t);
+  return arm_kinematics(m, t, v[0], v[1], v[2]);
+}
+
+void prescribed_joints(const Model& m, double t, Eigen::Vector3d& p, Eigen::Vector3d& pd, Eigen::Vector3d* pdd) {
+  const Profile* prof[3] = {&m.theta1, &m.theta2, &m.slide};
+  for (int j = 0; j < 3; ++j) {
+    if (m.drives[j].free) continue;
+    const JointValue v = evaluate(*prof[j], t);
+    p[j] = v.q, pd[j] = v.qd;
+    if (pdd) (*pdd)[j] = v.qdd;
+  }
+}
+
+Kinematics arm_kinematics(const Model& m, double t, const JointValue& theta1, const JointValue& theta2,
+                          const JointValue& L) {
   Kinematics k;
   k.t = t;
-  k.theta1 = evaluate(m.theta1, t);
-  k.theta2 = evaluate(m.theta2, t);
-  k.L = evaluate(m.slide, t);
+  k.theta1 = theta1;
+  k.theta2 = theta2;
+  k.L = L;
   k.theta = k.theta1.q + k.theta2.q;
   k.theta_dot = k.theta1.qd + k.theta2.qd;
   k.theta_ddot = k.theta1.qdd + k.theta2.qdd;

@@ -20,7 +20,20 @@ struct Kinematics {
   double g_par = 0.0, g_perp = 0.0;  // gravity . e1, . e2 [m/s^2]
 };
 
+// From the profiles: the kinematically driven joints.
 Kinematics arm_kinematics(const Model& m, double t);
+// From given joint values (theta1, theta2, L with their rates).
+Kinematics arm_kinematics(const Model& m, double t, const JointValue& theta1, const JointValue& theta2,
+                          const JointValue& L);
+// Prescribed joints from their profiles, free ones at p, pd, pdd (each
+// theta1, theta2, L; the prescribed entries of p, pd, pdd are not read).
+Kinematics arm_kinematics(const Model& m, double t, const Eigen::Vector3d& p, const Eigen::Vector3d& pd,
+                          const Eigen::Vector3d& pdd);
+
+// The prescribed joints' entries of p, pd (and pdd) from their profiles at t;
+// free joints' entries untouched.
+void prescribed_joints(const Model& m, double t, Eigen::Vector3d& p, Eigen::Vector3d& pd,
+                       Eigen::Vector3d* pdd = nullptr);
 
 // The axial force law (physics.md section 4, K_g): the tension at hub-frame
 // position x1 from the axial inertia of everything outboard of it. The one

@@ -168,11 +168,69 @@ class Reader {
   std::set<std::string> seen_;
 };
 
+Profile read_profile(Reader r);
+
+// A free joint: {"profile": "torque" | "force", "start", "rate" (default 0),
+// and one of "constant": F, "table": [[t, F], ...] or "pd": {"kp", "kd", "reference": PROFILE}}.
+Profile read_free(Reader r, const std::string& kind, JointDrive& d) {
+  if (kind == "force")  // its mesh events would have to be found during the run (issue 14)
+    throw LoadError(r.path("profile"), "a force-driven slide is not supported yet");
+  d.free = true;
+  Profile p;
+  p.kind = ProfileKind::constant_rate;  // the initial condition only
+  p.start = r.number("start");
+  p.rate = r.number("rate", 0.0);
+  ForceLaw& f = d.force;
+  const int given = r.has("constant") + r.has("table") + r.has("pd");
+  if (given != 1)
+    throw LoadError(r.path(given == 0 ? "constant" : "pd"),
+                    "a \"" + kind + "\" joint takes exactly one of \"constant\", \"table\" or \"pd\"");
+  if (r.has("constant")) {
+    f.kind = ForceLaw::Kind::constant;
+    f.value = r.number("constant");
+  } else if (r.has("table")) {
+    f.kind = ForceLaw::Kind::table;
+    const json& t = *r.get("table", true);
+    const std::string path = r.path("table");
+    if (!t.is_array() || t.empty()) throw LoadError(path, "expected a non-empty array of [t, F] rows");
+    constexpr std::size_t kMaxRows = 1'000'000;
+    if (t.size() > kMaxRows) throw LoadError(path, "more than 1e6 rows");
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      const std::string at = path + "[" + std::to_string(i) + "]";
+      const json& row = t[i];
+      if (!row.is_array() || row.size() != 2 || !row[0].is_number() || !row[1].is_number())
+        throw LoadError(at, "expected a row [t, F] of two numbers");
+      const double ti = row[0].get<double>(), Fi = row[1].get<double>();
+      if (!std::isfinite(ti) || !std::isfinite(Fi)) throw LoadError(at, "must be finite");
+      if (i > 0 && !(ti > f.table.back().t)) throw LoadError(at, "times must increase from row to row");
+      f.table.push_back({ti, Fi});
+    }
+  } else {
+    f.kind = ForceLaw::Kind::pd;
+    Reader pd = r.object("pd");
+    f.kp = pd.nonnegative("kp");
+    f.kd = pd.nonnegative("kd", 0.0);
+    f.reference = read_profile(pd.object("reference"));
+    pd.finish();
+  }
+  r.finish();
+  return p;
+}
+
+// A joint's definition: a prescribed profile, or free under a force (read_free).
+Profile read_joint(Reader r, const char* force_kind, JointDrive& d) {
+  if (const json* k = r.has("profile") ? r.get("profile", true) : nullptr;
+      k && k->is_string() && (*k == "force" || *k == "torque")) {
+    if (*k != force_kind)
+      throw LoadError(r.path("profile"), std::string("this joint is driven by a \"") + force_kind +
+                                             "\", not a \"" + k->get<std::string>() + "\"");
+    return read_free(r, force_kind, d);
+  }
+  return read_profile(r);
+}
+
 Profile read_profile(Reader r) {
   Profile p;
-  if (const json* k = r.has("profile") ? r.get("profile", true) : nullptr;
-      k && k->is_string() && (*k == "force" || *k == "torque"))
-    throw LoadError(r.path("profile"), "force-driven joints are not supported yet");
   static constexpr EnumName<ProfileKind> kinds[] = {{"hold", ProfileKind::hold},
                                                     {"constant_rate", ProfileKind::constant_rate},
                                                     {"cycloidal", ProfileKind::cycloidal}};
@@ -306,12 +364,13 @@ ArmDef read_arm(Reader a) {
 
 struct Joints {
   Profile theta1, theta2, slide;
+  JointDrives drives;
 };
 Joints read_joints(Reader js) {
   Joints d;
-  if (js.has("theta1")) d.theta1 = read_profile(js.object("theta1"));
-  if (js.has("theta2")) d.theta2 = read_profile(js.object("theta2"));
-  d.slide = read_profile(js.object("slide"));
+  if (js.has("theta1")) d.theta1 = read_joint(js.object("theta1"), "torque", d.drives[0]);
+  if (js.has("theta2")) d.theta2 = read_joint(js.object("theta2"), "torque", d.drives[1]);
+  d.slide = read_joint(js.object("slide"), "force", d.drives[2]);
   js.finish();
   return d;
 }
@@ -337,9 +396,10 @@ double read_output_interval(Reader o) {
 }
 
 // Resolves the defaults that depend on the element length l (case-format.md).
-SolverDef read_solver(Reader s, double l) {
+// Force-driven runs default to the one method that integrates them so far.
+SolverDef read_solver(Reader s, double l, bool coupled) {
   SolverDef sv;
-  sv.method = s.choice("method", kMethodNames, sv.method);
+  sv.method = s.choice("method", kMethodNames, coupled ? Method::dopri5 : sv.method);
   if (!has_integrator(sv.method))
     throw LoadError(s.path("method"), std::string(to_string(sv.method)) + " is not available in this build");
   sv.dt = s.positive("dt", sv.dt);
@@ -377,6 +437,12 @@ void check_case(const CaseDef& c) {
                                            " rows, more than the limit of 1e7 (raise it or shorten duration)");
   check_slide(c, "joints.slide");
   check_assumptions(c);
+  const bool coupled = c.drives[0].free || c.drives[1].free || c.drives[2].free;
+  if (coupled && c.beam.discretisation == Discretisation::spectral)
+    throw LoadError("beam.discretisation", "the spectral reference is kinematically driven only (no free joints)");
+  if (coupled && c.solver.method != Method::dopri5)
+    throw LoadError("solver.method", std::string("force-driven joints are integrated by dopri5 only so far, not ") +
+                                         to_string(c.solver.method));
 }
 
 }  // namespace
@@ -395,11 +461,12 @@ Model model_from_json(const json& j, const std::string& default_name) {
   const Eigen::Vector2d g = read_gravity(top);
   const double duration = top.positive("duration");
   const double interval = read_output_interval(top.object("output", false));
-  SolverDef solver = read_solver(top.object("solver", false), beam.length / beam.elements);
+  SolverDef solver = read_solver(top.object("solver", false), beam.length / beam.elements,
+                                 joints.drives[0].free || joints.drives[1].free || joints.drives[2].free);
   top.finish();
   CaseDef c{.name = std::move(name), .description = std::move(description), .formulation = form,
             .beam = beam, .hub = hub, .arm = arm, .theta1 = joints.theta1, .theta2 = joints.theta2,
-            .slide = joints.slide, .initial_tip_deflection = w0, .gravity = g, .duration = duration,
+            .slide = joints.slide, .drives = joints.drives, .initial_tip_deflection = w0, .gravity = g, .duration = duration,
             .output_interval = interval, .solver = solver,
             .source = std::make_shared<const json>(j)};
   check_case(c);

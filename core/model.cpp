@@ -31,8 +31,23 @@ namespace {
 std::vector<double> breaks_of(const CaseDef& c) {
   std::vector<double> b;
   for (const Profile* p : {&c.theta1, &c.theta2, &c.slide}) profile_breaks(*p, c.duration, b);
+  for (const JointDrive& d : c.drives)
+    if (d.free) force_breaks(d.force, c.duration, b);
   sort_unique(b);
   return b;
+}
+
+int count_free(const JointDrives& d) {
+  int n = 0;
+  for (const JointDrive& j : d) n += j.free;
+  return n;
+}
+std::array<int, 3> index_free(const JointDrives& d) {
+  std::array<int, 3> idx{-1, -1, -1};
+  int n = 0;
+  for (int j = 0; j < 3; ++j)
+    if (d[j].free) idx[n++] = j;
+  return idx;
 }
 
 std::vector<double> merged(std::vector<double> a, const std::vector<double>& b) {
@@ -49,7 +64,9 @@ Model::Model(CaseDef c)
       dofs(2 * nodes),
       em(element_matrices(beam.mass_per_length, beam.EI, element_length)),
       segment(beam.transition == TransitionElement::free_segment),
-      rotates(!is_static(theta1) || !is_static(theta2)),
+      rotates(!is_static(theta1) || !is_static(theta2) || drives[0].free || drives[1].free),
+      free_joints(count_free(drives)),
+      free_index(index_free(drives)),
       mesh_events(mesh_event_times(*this)),  // reads only the members above
       profile_breaks(breaks_of(*this)),
       segment_ends(merged(mesh_events, profile_breaks)) {

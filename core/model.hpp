@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/element.hpp"
+#include "core/drive.hpp"
 #include "core/profile.hpp"
 
 namespace slidelink {
@@ -115,7 +116,10 @@ struct CaseDef {
   const BeamDef beam;
   const HubDef hub;
   const ArmDef arm;
-  const Profile theta1, theta2, slide;  // slide is the free length L(t) [m]
+  // slide is the free length L(t) [m]. A free joint's profile is its initial
+  // condition only: constant_rate from `start` at `rate`.
+  const Profile theta1, theta2, slide;
+  const JointDrives drives;  // theta1, theta2, slide: prescribed or free under a force
   const double initial_tip_deflection = 0.0;  // [m]
   const Eigen::Vector2d gravity = Eigen::Vector2d::Zero();  // global (X, Y) [m/s^2]
   const double duration = 0.0;          // [s]
@@ -137,7 +141,9 @@ struct Model : CaseDef {
   const int dofs;               // 2 (n + 1)
   const ElementMatrices em;     // one set: all elements are equal
   const bool segment;           // transition element is the free segment
-  const bool rotates;           // theta1 or theta2 moves
+  const bool rotates;           // theta1 or theta2 moves (or may: free)
+  const int free_joints;        // joints driven by a force (0: kinematically driven)
+  const std::array<int, 3> free_index;  // their indices (0 theta1, 1 theta2, 2 slide), first free_joints used
   const std::vector<double> mesh_events;     // sorted times in (0, duration) where a node's status changes [s]
   const std::vector<double> profile_breaks;  // sorted times in (0, duration) where a joint's motion starts or stops [s]
   const std::vector<double> segment_ends;    // both merged: where the run's segments end, duration excluded [s]

@@ -19,6 +19,8 @@ State initial_state(const Model& m) {
   s.mesh = mesh_status(m, L0.q, L0.qd);
   s.qd = Eigen::VectorXd::Zero(m.dofs);
   s.q = Eigen::VectorXd::Zero(m.dofs);
+  const JointValue p0[3] = {evaluate(m.theta1, 0.0), evaluate(m.theta2, 0.0), L0};  // free: start, rate
+  for (int j = 0; j < 3; ++j) s.p[j] = p0[j].q, s.pd[j] = p0[j].qd;
   if (m.initial_tip_deflection != 0.0 && s.mesh.active_dofs > 0) {
     const Eigen::VectorXd unit = static_tip_load(m, s.mesh, 1.0);
     s.q = unit * (m.initial_tip_deflection / unit[m.dofs - 2]);
@@ -44,31 +46,42 @@ void freeze_entered(State& s, const MeshStatus& next) {
   s.mesh = next;
 }
 
-// The elastic accelerations at a sample time, for the inverse dynamics. Its
-// own Dynamics: the integrator's last assembly is part of its state.
+// The accelerations at a sample time, for the inverse dynamics. Its own
+// Dynamics: the integrator's last assembly is part of its state.
 class SampleAccelerations {
  public:
   explicit SampleAccelerations(const Model& m)
-      : dyn_(m), r_(Eigen::VectorXd::Zero(m.dofs)), qdd_(Eigen::VectorXd::Zero(m.dofs)) {}
+      : m_(m), dyn_(m), y_(Eigen::VectorXd::Zero(3 * (m.dofs + 3))), qdd_(Eigen::VectorXd::Zero(m.dofs)) {}
   void begin_segment(const MeshStatus& s) { ready_ = dyn_.begin_segment(s); }
-  // q, qd full size at t; the result full size, frozen entries zero. A
-  // quasi-static (massless) node follows its neighbour: q_o'' = -X q_b''
-  // (the rates of its map X, y are left out).
-  const Eigen::VectorXd& at(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
+  // q, qd full size at t, with the joints p, pd; the elastic result full
+  // size, frozen entries zero, the joints' in pdd(). A quasi-static
+  // (massless) node follows its neighbour: q_o'' = -X q_b'' (the rates of
+  // its map X, y are left out).
+  const Eigen::VectorXd& at(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& qd, const Eigen::Vector3d& p,
+                            const Eigen::Vector3d& pd) {
     qdd_.setZero();
-    const int N = dyn_.size(), off = dyn_.offset();
+    pdd_.setZero();
+    prescribed_joints(m_, t, p_ = p, pd_ = pd, &pdd_);
+    const int N = dyn_.size(), Ne = dyn_.elastic_size(), off = dyn_.offset();
     if (!ready_ || N == 0) return qdd_;
-    dyn_.assemble_at(t);
-    dyn_.residual(q.data() + off, qd.data() + off, r_.data());
-    dyn_.solve_mass(r_.data());
-    qdd_.segment(off, N) = r_.head(N);
-    if (off > dyn_.mesh().dof_offset) qdd_.segment<2>(off - 2) = -dyn_.condensed_X() * r_.head<2>();
+    double *yq = y_.data(), *yv = yq + N, *a = yv + N;
+    for (int i = 0; i < Ne; ++i) yq[i] = q[off + i], yv[i] = qd[off + i];
+    for (int k = 0; k < m_.free_joints; ++k) yq[Ne + k] = p[m_.free_index[k]], yv[Ne + k] = pd[m_.free_index[k]];
+    dyn_.accelerations(t, yq, yv, a);
+    for (int i = 0; i < Ne; ++i) qdd_[off + i] = a[i];
+    if (off > dyn_.mesh().dof_offset)
+      qdd_.segment<2>(off - 2) = -dyn_.condensed_X() * Eigen::Vector2d(a[0], a[1]);
+    if (m_.free_joints) pdd_ = dyn_.joint_accelerations();
     return qdd_;
   }
+  const Eigen::Vector3d& pdd() const { return pdd_; }
 
  private:
+  const Model& m_;
   Dynamics dyn_;
-  Eigen::VectorXd r_, qdd_;  // 2(n+1): residual scratch, accelerations [m/s^2, rad/s^2]
+  Eigen::VectorXd y_;    // 3 capacity: integrated q, v and their accelerations
+  Eigen::VectorXd qdd_;  // 2(n+1): elastic accelerations [m/s^2, rad/s^2]
+  Eigen::Vector3d p_, pd_, pdd_ = Eigen::Vector3d::Zero();  // joints [rad, m], rates, accelerations
   bool ready_ = false;
 };
 
@@ -80,9 +93,11 @@ std::string at_time(const std::string& cause, double t) {
 
 }  // namespace
 
-void BucklingWatch::update(const Model& m, double time) {
-  const AxialLoad a = exit_axial_load(m, arm_kinematics(m, time));
-  if (a.buckling_ratio > ratio) ratio = a.buckling_ratio, t = time, load = a;
+void BucklingWatch::update(const Model& m, double time) { update(m, arm_kinematics(m, time)); }
+
+void BucklingWatch::update(const Model& m, const Kinematics& k) {
+  const AxialLoad a = exit_axial_load(m, k);
+  if (a.buckling_ratio > ratio) ratio = a.buckling_ratio, t = k.t, load = a;
 }
 
 std::string BucklingWatch::classify(const std::string& cause) const {
@@ -125,8 +140,10 @@ RunResult simulate(const Model& m, double interval, const Observer& observe, Int
   Eigen::VectorXd qs = Eigen::VectorXd::Zero(m.dofs), vs = qs;  // sample buffers
   SampleAccelerations acc(m);
   double work = 0.0, p_last = 0.0, t_last = 0.0;  // joint work so far, the last sample's power and time
-  auto emit = [&](double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
-    const Kinematics k = arm_kinematics(m, t);
+  auto emit = [&](double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v, const Eigen::Vector3d& p,
+                  const Eigen::Vector3d& pd) {
+    const Eigen::VectorXd& qdd = acc.at(t, q, v, p, pd);
+    const Kinematics k = m.free_joints ? arm_kinematics(m, t, p, pd, acc.pdd()) : arm_kinematics(m, t);
     MeshStatus ms = s.mesh;
     update_free_length(m, ms, k.L.q);
     Sample smp{t, &k, &ms, &q, &v};
@@ -134,18 +151,18 @@ RunResult simulate(const Model& m, double interval, const Observer& observe, Int
     smp.tip_slope = q[m.dofs - 1];
     smp.elastic_energy = elastic_energy(m, ms, q, v, k.L.qd);
     smp.exit_curvature = shape_at(m, q, m.beam.length - k.L.q + 1e-9 * m.element_length, k.L.q).curv;
-    const InverseDynamics id = inverse_dynamics(m, k, ms, {q, v, acc.at(t, q, v)});
+    const InverseDynamics id = inverse_dynamics(m, k, ms, {q, v, qdd});
     smp.joints = id.joints;
     smp.energy = id.energy;
-    const double p = smp.joints.power(k);
-    if (t > 0.0) work += 0.5 * (p + p_last) * (t - t_last);
-    p_last = p, t_last = t;
+    const double power = smp.joints.power(k);
+    if (t > 0.0) work += 0.5 * (power + p_last) * (t - t_last);
+    p_last = power, t_last = t;
     smp.joint_work = work;
     observe(smp);
   };
   if (observe) {
     acc.begin_segment(s.mesh);
-    emit(0.0, s.q, s.qd);
+    emit(0.0, s.q, s.qd, s.p, s.pd);
   }
   next = 1;
 
@@ -165,7 +182,10 @@ RunResult simulate(const Model& m, double interval, const Observer& observe, Int
     while (o.ok && s.t < t_b) {
       o = integ.step(s);
       if (!o.ok) break;
-      buckling.update(m, s.t);
+      if (m.free_joints)  // the joints' accelerations of the step's last evaluation (dopri5: its end)
+        buckling.update(m, arm_kinematics(m, s.t, s.p, s.pd, integ.dynamics().joint_accelerations()));
+      else
+        buckling.update(m, s.t);
       const std::string bad = check_state(m, s);
       if (!bad.empty()) o = {false, bad};
       // Samples inside the step come from dense output.
@@ -174,7 +194,7 @@ RunResult simulate(const Model& m, double interval, const Observer& observe, Int
         if (ts > s.t * (1.0 + 1e-14) + 1e-14) break;
         if (observe) {
           integ.interpolate(std::min(ts, s.t), qs, vs);
-          emit(ts, qs, vs);
+          emit(ts, qs, vs, integ.interpolated_p(), integ.interpolated_pd());
         }
         ++next;
       }

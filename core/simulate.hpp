@@ -59,7 +59,8 @@ struct RunResult {
 struct BucklingWatch {
   double ratio = 0.0, t = 0.0;  // worst compression / buckling load, and when [s]
   AxialLoad load;               // the axial load then
-  void update(const Model& m, double time);
+  void update(const Model& m, double time);  // kinematically driven
+  void update(const Model& m, const Kinematics& k);
   // The cause prefixed by the diagnosis: "physical instability: ..." or "numerical failure (...)".
   std::string classify(const std::string& cause) const;
   void report(const std::string& cause, RunResult& res) const;  // res fails with classify(cause)

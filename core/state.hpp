@@ -12,6 +12,10 @@ struct State {
   Eigen::VectorXd q;    // 2(n+1): w_j [m], w'_j [rad] for nodes 0..n; frozen entries are 0
   Eigen::VectorXd qd;   // 2(n+1): material rates [m/s, rad/s]
   MeshStatus mesh;      // status of the current segment
+  // Joint values (theta1 [rad], theta2 [rad], L [m]) and their rates: the
+  // integrated state of free joints; prescribed ones follow their profiles.
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  Eigen::Vector3d pd = Eigen::Vector3d::Zero();
 };
 
 // Elastic coordinates of the tip node.

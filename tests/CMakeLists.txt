@@ -3,7 +3,7 @@ include(${doctest_DIR}/doctest.cmake)
 
 add_executable(core_tests
   support.cpp test_element.cpp test_kinematics.cpp test_modal_static.cpp test_energy.cpp test_dynamics.cpp test_load.cpp test_stress.cpp alloc_counter.cpp test_convergence.cpp test_modal_reference.cpp test_radau.cpp test_spectral.cpp test_input_sweep.cpp test_assembly_reference.cpp
-  test_joint_forces.cpp)
+  test_joint_forces.cpp test_coupled.cpp)
 target_link_libraries(core_tests PRIVATE slidelink_core doctest::doctest)
 target_include_directories(core_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(core_tests PRIVATE SLIDELINK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -142,6 +142,25 @@ TEST_CASE("the step loop does not allocate") {
       CHECK(allocs == 0);
       CHECK(s.t > 0.0);
     }
+  // The coupled solve too (free joints, dopri5): the PD-tracked and the played-back tables.
+  for (std::string c : {"config2_pd_endmass", "config2_played_back_endmass", "torque_step_theta2"}) {
+    const Model m = load_case(test::repo_path("cases/coupled/" + c + ".json"));
+    State s = initial_state(m);
+    auto integ = make_integrator(m);
+    const double t_end = m.segment_ends.empty() ? m.duration : m.segment_ends[0];
+    REQUIRE(integ->begin_segment(s, t_end).ok);
+    Eigen::VectorXd q = s.q, qd = s.qd;
+    bool healthy = true;
+    const long before = test::allocation_count();
+    for (int k = 0; k < 200 && s.t < t_end && healthy; ++k) {
+      healthy = integ->step(s).ok && check_state(m, s).empty();
+      integ->interpolate(s.t, q, qd);
+    }
+    const long allocs = test::allocation_count() - before;
+    INFO(c);
+    CHECK(healthy);
+    CHECK(allocs == 0);
+  }
 }
 
 namespace {

@@ -1,0 +1,292 @@
+// Force-driven joints (the coupled solve of core/integrator.cpp, docs/
+// coupled-dynamics.md section 6) against answers that share none of its code:
+//  - free motion: the angular momentum about the ground joint, computed here
+//    from the bodies' positions and velocities by composite Simpson
+//    quadrature along the beam (shape_at, not the solver's rows), stays
+//    constant with no joint torque and no gravity; so does the energy;
+//  - inverse then forward: the torque a prescribed motion needs (the
+//    inverse dynamics) played back as a table reproduces the motion and the
+//    tip deflection, closer as the table gets finer.
+#include <doctest/doctest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/shape.hpp"
+#include "tests/support.hpp"
+
+using namespace slidelink;
+using nlohmann::json;
+
+namespace {
+
+// The paper's beam at a held free length on a massive arm, both rotary
+// joints free and torque-free, spinning, the beam released bent.
+json free_floating_case() {
+  return json::parse(R"({
+    "name": "ff", "beam": {"length": 3.6, "mass_per_length": 4.015, "EI": 756.65, "elements": 4, "end_mass": 2.0},
+    "hub": {"length": 0.2, "mass": 5.0, "inertia": 0.5},
+    "arm": {"shoulder_length": 1.0, "shoulder_mass": 3.0, "shoulder_inertia": 1.0},
+    "joints": {"theta1": {"profile": "torque", "start": 0.0, "rate": 0.5, "constant": 0.0},
+               "theta2": {"profile": "torque", "start": 0.2, "rate": -0.3, "constant": 0.0},
+               "slide": {"profile": "hold", "start": 2.4}},
+    "initial": {"tip_deflection": 0.02}, "formulation": "consistent", "duration": 2.0,
+    "output": {"interval": 0.02}, "solver": {"method": "dopri5"}})");
+}
+
+double cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+// Angular momentum about the ground joint [kg m^2/s] of the sample: shoulder,
+// hub, end mass and the beam, r = o + (x1 - delta) e1 + u e2 at each
+// material point with delta = 1/2 int_exit u'^2 (the axial shortening).
+double angular_momentum(const Model& m, const Sample& smp) {
+  const Kinematics& k = *smp.kin;
+  const Eigen::VectorXd &q = *smp.q, &qd = *smp.qd;
+  const double L = k.L.q, w = k.theta_dot, rho = m.beam.mass_per_length;
+  double H = m.arm.shoulder_inertia * k.theta1.qd + m.hub.mass * cross(k.o, k.o_dot) + m.hub.inertia * w;
+  auto point = [&](double s, double delta, double delta_dot, double u, double ud, double mass) {
+    const double x1 = k.S + s;
+    const Eigen::Vector2d r = k.o + (x1 - delta) * k.e1 + u * k.e2;
+    const Eigen::Vector2d v = k.o_dot - delta_dot * k.e1 + ((x1 - delta) * w + ud) * k.e2 - u * w * k.e1;
+    return mass * cross(r, v);
+  };
+  // Panels end on the exit and on every node so the integrand is smooth
+  // inside each (Simpson, 64 panels per element).
+  std::vector<double> bounds = {0.0, m.beam.length - L};
+  for (int i = 1; i < m.beam.elements; ++i)
+    if (i * m.element_length > bounds[1]) bounds.push_back(i * m.element_length);
+  bounds.push_back(m.beam.length);
+  double delta = 0.0, delta_dot = 0.0;  // running shortening and its rate at the panel start
+  double beam = 0.0;
+  for (size_t b = 0; b + 1 < bounds.size(); ++b) {
+    const int panels = 64;
+    const double a = bounds[b], h = (bounds[b + 1] - a) / panels;
+    for (int p = 0; p < panels; ++p) {
+      const double s0 = a + p * h;
+      double f[3], d[3], u[3], ud[3];  // 1/2 u'^2, its rate its rate, u and its rate at the panel's start, middle, end
+      for (int c = 0; c < 3; ++c) {
+        const double s = s0 + 0.5 * c * h;
+        const ShapePoint sp = shape_at(m, q, s, L), sv = shape_at(m, qd, s, L);
+        f[c] = 0.5 * sp.slope * sp.slope, d[c] = sp.slope * sv.slope, u[c] = sp.w, ud[c] = sv.w;
+      }
+      // delta at the midpoint (trapezoid over the half panel, O(h^2) on a second-order quantity) and the end.
+      const double dm = delta + 0.25 * h * (f[0] + f[1]), dmd = delta_dot + 0.25 * h * (d[0] + d[1]);
+      const double de = delta + h / 6 * (f[0] + 4 * f[1] + f[2]), ded = delta_dot + h / 6 * (d[0] + 4 * d[1] + d[2]);
+      const double ds[3] = {delta, dm, de}, dds[3] = {delta_dot, dmd, ded};
+      double g[3];
+      for (int c = 0; c < 3; ++c) {
+        const double s = s0 + 0.5 * c * h;
+        g[c] = point(s, ds[c], dds[c], u[c], ud[c], rho);
+      }
+      beam += h / 6 * (g[0] + 4 * g[1] + g[2]);
+      delta = de, delta_dot = ded;
+    }
+  }
+  H += beam + point(m.beam.length, delta, delta_dot, q[m.dofs - 2], qd[m.dofs - 2], m.beam.end_mass);
+  return H;
+}
+
+struct Drift {
+  double energy = 0, momentum = 0;  // largest |X(t) - X(0)| [J], [kg m^2/s]
+  double E0 = 0, H0 = 0;
+  double swing = 0;                 // largest |theta2(t) - theta2(0)|: the motion is not trivial [rad]
+};
+Drift free_drift(double rtol, double w0 = 0.02) {
+  const Model m = test::model_of(free_floating_case(), {setting("solver.rtol", rtol), setting("solver.atol", rtol * 1e-3),
+                                                        setting("initial.tip_deflection", w0)});
+  Drift d;
+  bool first = true;
+  const RunResult r = simulate(m, m.output_interval, [&](const Sample& s) {
+    const double H = angular_momentum(m, s);
+    if (first) d.E0 = s.energy, d.H0 = H, first = false;
+    d.energy = std::max(d.energy, std::abs(s.energy - d.E0));
+    d.momentum = std::max(d.momentum, std::abs(H - d.H0));
+    d.swing = std::max(d.swing, std::abs(s.kin->theta2.q - 0.2));
+    // A free joint reports the torque applied to it: zero here.
+    CHECK(std::abs(s.joints.torque1) < 1e-8 * std::abs(d.E0));
+    CHECK(std::abs(s.joints.torque2) < 1e-8 * std::abs(d.E0));
+  });
+  REQUIRE(r.ok);
+  return d;
+}
+
+}  // namespace
+
+TEST_CASE("free motion, consistent, no gravity or joint torque: energy and angular momentum about the ground joint stay constant (energy closer with the tolerance, momentum to the model's third-order truncation)") {
+  const Drift a = free_drift(1e-6), b = free_drift(1e-9), c = free_drift(1e-9, 0.01), d = free_drift(1e-9, 0.005);
+  INFO("energy " << a.E0 << " J: drift " << a.energy << " (rtol 1e-6), " << b.energy << " (1e-9); momentum "
+                 << a.H0 << ": drift " << a.momentum << ", " << b.momentum << " at w0 = 0.02 m, " << c.momentum
+                 << " at 0.01, " << d.momentum << " at 0.005; theta2 swing " << a.swing);
+  CHECK(a.swing > 0.2);  // the joints do move against each other
+  // Measured: 5.4e-9 and 7.2e-12 of E.
+  CHECK(b.energy < 1e-10 * a.E0);
+  CHECK(b.energy < a.energy / 100);
+  // The equations are the Lagrangian truncated at second order in the
+  // deflection: they conserve its momentum exactly, and the true angular
+  // momentum computed here to within third-order terms. Measured: 2.2e-6,
+  // 2.9e-7, 4.0e-8 of H at 0.02, 0.01, 0.005 m (ratios 7.6 and 7.1); a
+  // second-order mistake would fall as 4.
+  CHECK(b.momentum / c.momentum > 6);
+  CHECK(c.momentum / d.momentum > 6);
+  CHECK(d.momentum < 1e-7 * std::abs(a.H0));
+  MESSAGE("free motion: energy drift " << a.energy / a.E0 << " / " << b.energy / a.E0
+                                        << " of E (rtol 1e-6 / 1e-9); momentum drift " << b.momentum / std::abs(a.H0)
+                                        << " / " << c.momentum / std::abs(a.H0) << " / " << d.momentum / std::abs(a.H0)
+                                        << " of H (w0 = 0.02 / 0.01 / 0.005 m)");
+}
+
+namespace {
+
+// The manoeuvre of the inverse-forward test: theta2 swings through a
+// cycloid on a fixed shoulder (theta1 held), the beam at a held length with
+// an end mass, consistent.
+json swing_case() {
+  json j = free_floating_case();
+  j["joints"]["theta1"] = {{"profile", "hold"}, {"start", 0.0}};
+  j["joints"]["theta2"] = {{"profile", "cycloidal"}, {"start", 0.0}, {"delta", 0.5}, {"time", 1.5}};
+  j["initial"]["tip_deflection"] = 0.0;
+  j["duration"] = 2.0;
+  j["solver"] = {{"method", "dopri5"}, {"rtol", 1e-10}, {"atol", 1e-13}};
+  return j;
+}
+
+struct Motion {
+  std::vector<double> t, theta2, tip, torque1, torque2;
+};
+Motion record(const Model& m, double interval) {
+  Motion r;
+  REQUIRE(simulate(m, interval, [&](const Sample& s) {
+            r.t.push_back(s.t);
+            r.theta2.push_back(s.kin->theta2.q);
+            r.tip.push_back(s.tip_deflection);
+            r.torque1.push_back(s.joints.torque1);
+            r.torque2.push_back(s.joints.torque2);
+          }).ok);
+  return r;
+}
+
+// Inverse dynamics at spacing dt, played back as theta2's torque table: the
+// largest errors in theta2 [rad] and in the tip deflection [m], sampled
+// every 0.01 s, and the peak tip deflection.
+struct Replay {
+  double theta2 = 0, tip = 0, peak = 0;
+};
+Replay replay(double dt) {
+  const Model prescribed = test::model_of(swing_case());
+  const Motion inv = record(prescribed, dt);
+  json j = swing_case();
+  json table = json::array();
+  for (size_t i = 0; i < inv.t.size(); ++i) table.push_back({inv.t[i], inv.torque2[i]});
+  j["joints"]["theta2"] = {{"profile", "torque"}, {"start", 0.0}, {"rate", 0.0}, {"table", table}};
+  const Model driven = test::model_of(j);
+  const Motion ref = record(prescribed, 0.01), fwd = record(driven, 0.01);
+  REQUIRE(ref.t.size() == fwd.t.size());
+  Replay e;
+  for (size_t i = 0; i < ref.t.size(); ++i) {
+    e.theta2 = std::max(e.theta2, std::abs(fwd.theta2[i] - ref.theta2[i]));
+    e.tip = std::max(e.tip, std::abs(fwd.tip[i] - ref.tip[i]));
+    e.peak = std::max(e.peak, std::abs(ref.tip[i]));
+    // The free joint reports the torque the table applies, the held one what it needs.
+    if (std::abs(fwd.t[i] - std::round(fwd.t[i] / dt) * dt) < 1e-12)
+      CHECK(fwd.torque2[i] == doctest::Approx(inv.torque2[static_cast<size_t>(std::round(fwd.t[i] / dt))]).epsilon(1e-9));
+  }
+  return e;
+}
+
+}  // namespace
+
+TEST_CASE("inverse then forward: the recorded torque played back as a table gives the motion and the tip deflection back, closer with a finer table") {
+  const Replay a = replay(0.02), b = replay(0.005);
+  INFO("theta2 error " << a.theta2 << " / " << b.theta2 << " rad, tip error " << a.tip << " / " << b.tip
+                       << " m of peak " << a.peak << " (table spacing 0.02 / 0.005 s)");
+  // Linear interpolation of a smooth torque: the error falls as the spacing squared (16x here).
+  CHECK(b.theta2 < a.theta2 / 8);
+  CHECK(b.tip < a.tip / 8);
+  CHECK(b.theta2 < 1e-4);
+  CHECK(b.tip < 1e-3 * a.peak);
+  MESSAGE("inverse-forward: theta2 error " << a.theta2 << " / " << b.theta2 << " rad, tip " << a.tip / a.peak
+                                           << " / " << b.tip / a.peak << " of peak (tables at 0.02 / 0.005 s)");
+}
+
+TEST_CASE("a PD-driven joint reports the torque its law applies and tracks its reference") {
+  json j = swing_case();
+  j["joints"]["theta2"] = {{"profile", "torque"}, {"start", 0.0},
+                           {"pd", {{"kp", 2e4}, {"kd", 2e3},
+                                   {"reference", {{"profile", "cycloidal"}, {"start", 0.0}, {"delta", 0.5}, {"time", 1.5}}}}}};
+  j["solver"] = {{"method", "dopri5"}};
+  const Model m = test::model_of(j);
+  double worst = 0;
+  REQUIRE(simulate(m, 0.01, [&](const Sample& s) {
+            const JointValue r = evaluate(m.drives[1].force.reference, s.t);
+            const double tau = 2e4 * (r.q - s.kin->theta2.q) + 2e3 * (r.qd - s.kin->theta2.qd);
+            CHECK(s.joints.torque2 == doctest::Approx(tau).epsilon(1e-9).scale(1.0));
+            worst = std::max(worst, std::abs(r.q - s.kin->theta2.q));
+          }).ok);
+  INFO("largest tracking error " << worst << " rad");
+  CHECK(worst < 0.05);
+  CHECK(worst > 0.0);
+}
+
+TEST_CASE("force-driven joints: bad definitions fail at load with the key's path") {
+  auto error_of = [](auto edit) {
+    json j = free_floating_case();
+    edit(j);
+    try {
+      test::model_of(j);
+    } catch (const LoadError& e) {
+      return std::string(e.path());
+    }
+    return std::string("(loaded)");
+  };
+  CHECK(error_of([](json& j) { j["joints"]["theta1"]["profile"] = "force"; }) == "joints.theta1.profile");
+  CHECK(error_of([](json& j) { j["joints"]["theta1"].erase("constant"); }) == "joints.theta1.constant");
+  CHECK(error_of([](json& j) { j["joints"]["theta1"]["table"] = json::array({{0, 1}}); }) == "joints.theta1.pd");
+  CHECK(error_of([](json& j) {
+          j["joints"]["theta2"].erase("constant");
+          j["joints"]["theta2"]["table"] = json::array({{0, 1}, {0, 2}});
+        }) == "joints.theta2.table[1]");
+  CHECK(error_of([](json& j) {
+          j["joints"]["theta2"].erase("constant");
+          j["joints"]["theta2"]["table"] = json::array({{0, 1}, {1}});
+        }) == "joints.theta2.table[1]");
+  CHECK(error_of([](json& j) {
+          j["joints"]["theta2"].erase("constant");
+          j["joints"]["theta2"]["pd"] = {{"kp", -1.0}, {"reference", {{"profile", "hold"}, {"start", 0.0}}}};
+        }) == "joints.theta2.pd.kp");
+  CHECK(error_of([](json& j) {
+          j["joints"]["theta2"].erase("constant");
+          j["joints"]["theta2"]["pd"] = {{"kp", 1.0}, {"reference", {{"profile", "torque"}, {"start", 0.0}}}};
+        }) == "joints.theta2.pd.reference.profile");
+  CHECK(error_of([](json& j) { j["joints"]["theta1"]["constant"] = "x"; }) == "joints.theta1.constant");
+  CHECK(error_of([](json& j) { j["joints"]["theta1"]["speed"] = 1.0; }) == "joints.theta1.speed");
+  CHECK(error_of([](json& j) { j["solver"]["method"] = "radau9"; }) == "solver.method");
+  CHECK(error_of([](json& j) { j["joints"]["slide"] = {{"profile", "force"}, {"start", 2.0}, {"constant", 0.0}}; }) ==
+        "joints.slide.profile");
+  // Without solver.method a force-driven case gets dopri5.
+  json j = free_floating_case();
+  j.erase("solver");
+  CHECK(test::model_of(j).solver.method == Method::dopri5);
+}
+
+TEST_CASE("every case in cases/coupled loads and runs its first 0.3 s cleanly, its free joints reporting their laws") {
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(test::repo_path("cases/coupled"))) {
+    if (e.path().extension() != ".json") continue;
+    INFO(e.path().string());
+    const Model m = load_case(e.path().string(), {"duration=0.3"});
+    CHECK(m.free_joints > 0);
+    REQUIRE(simulate(m, 0.05, [&](const Sample& s) {
+              const double applied[3] = {s.joints.torque1, s.joints.torque2, s.joints.slide_force};
+              for (int j = 0; j < 3; ++j) {
+                if (!m.drives[j].free) continue;
+                const double q = j == 0 ? s.kin->theta1.q : s.kin->theta2.q, qd = j == 0 ? s.kin->theta1.qd : s.kin->theta2.qd;
+                CHECK(applied[j] == doctest::Approx(m.drives[j].force.at(s.t, q, qd)).epsilon(1e-9).scale(1.0));
+              }
+            }).ok);
+    ++n;
+  }
+  CHECK(n == 4);
+}
