@@ -139,6 +139,8 @@ std::string check_state(const Model& m, const State& s) {
 Dynamics::Dynamics(const Model& m)
     : m_(m), full_(m), red_(m), Mf_(m.dofs),
       g_(Eigen::MatrixXd::Zero(m.free_joints ? m.dofs : 0, 1 + m.free_joints)),
+      C_(Eigen::MatrixXd::Zero(m.free_joints ? m.dofs : 0, m.free_joints)),
+      r0_(Eigen::VectorXd::Zero(m.free_joints ? m.dofs : 0)),
       qf_(Eigen::VectorXd::Zero(m.dofs)), vf_(qf_), af_(qf_) {}
 
 bool Dynamics::begin_segment(const MeshStatus& s) {
@@ -234,6 +236,7 @@ void Dynamics::coupled_accelerations(double t, const double* q, const double* v,
   const Eigen::Vector2d y0 = y_;
   double* a0 = g_.col(0).data();
   residual(q, v, a0);
+  r0_.head(Ne) = g_.col(0).head(Ne);
   solve_mass(a0);
   expand(q, qf_, true);
   expand(v, vf_, false);
@@ -251,6 +254,7 @@ void Dynamics::coupled_accelerations(double t, const double* q, const double* v,
     if (cond_) condense();
     double* gk = g_.col(1 + k).data();
     residual(q, v, gk);
+    for (int i = 0; i < Ne; ++i) C_(i, k) = gk[i] - r0_[i];
     solve_mass(gk);
     for (int i = 0; i < Ne; ++i) gk[i] -= a0[i], tmp_[i] = a0[i] + gk[i];
     X_ = X0;  // the quasi-static node's map at zero free accelerations (see above)
@@ -261,6 +265,10 @@ void Dynamics::coupled_accelerations(double t, const double* q, const double* v,
     rhs[k] = m_.drives[j].force.at(t, p_[j], pd_[j]) - Q0[j];
   }
   X_ = X0, y_ = y0;
+  // S = A + B G with B = -C^T (the reciprocity tests/test_joint_forces.cpp checks): A = S + C^T G.
+  A_ = S;
+  for (int r = 0; r < nF; ++r)
+    for (int k = 0; k < nF; ++k) A_(r, k) += C_.col(r).head(Ne).dot(g_.col(1 + k).head(Ne));
   const Eigen::Vector3d x = S.partialPivLu().solve(rhs);
   for (int i = 0; i < Ne; ++i) {
     double ai = a0[i];
@@ -268,6 +276,27 @@ void Dynamics::coupled_accelerations(double t, const double* q, const double* v,
     a[i] = ai;
   }
   for (int k = 0; k < nF; ++k) a[Ne + k] = x[k], pdd_[m_.free_index[k]] = x[k];
+}
+
+void Dynamics::coupled_residual(double t, const double* q, const double* v, const double* a, double* R) {
+  const int Ne = elastic_size(), nF = m_.free_joints;
+  for (int k = 0; k < nF; ++k) p_[m_.free_index[k]] = q[Ne + k], pd_[m_.free_index[k]] = v[Ne + k];
+  prescribed_joints(m_, t, p_, pd_, &pdd_);
+  for (int k = 0; k < nF; ++k) pdd_[m_.free_index[k]] = a[Ne + k];
+  const Kinematics k = arm_kinematics(m_, t, p_, pd_, pdd_);
+  assemble_kin(k, false);
+  residual(q, v, R);
+  system().M.multiply(a, r0_.data());
+  for (int i = 0; i < Ne; ++i) R[i] = r0_[i] - R[i];
+  expand(q, qf_, true);
+  expand(v, vf_, false);
+  expand(a, af_, false);
+  const JointForces f = joint_forces(m_, k, mesh_, {qf_, vf_, af_});
+  const double Q[3] = {f.torque1, f.torque2, f.slide_force};
+  for (int c = 0; c < nF; ++c) {
+    const int j = m_.free_index[c];
+    R[Ne + c] = Q[j] - m_.drives[j].force.at(t, p_[j], pd_[j]);
+  }
 }
 
 void Dynamics::reconstruct(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd, const Eigen::Vector3d& p,

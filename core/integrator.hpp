@@ -58,6 +58,18 @@ class Dynamics {
   // After accelerations() with free joints: the joints' accelerations
   // (theta1, theta2, L; prescribed ones from their profiles) [rad/s^2, m/s^2].
   const Eigen::Vector3d& joint_accelerations() const { return pdd_; }
+  // And the coupled mass matrix there, [M, -C; -C^T, A] on the integrated
+  // coordinates (consistent formulation; the paper's rows make it only
+  // nearly symmetric): C (elastic x free) = dr/dp''_F, A (free x free, top
+  // left of the 3 x 3) the free rows' own mass. What an implicit method's
+  // iteration matrix borders the banded elastic block with.
+  const Eigen::MatrixXd& coupling_columns() const { return C_; }
+  // The coupled equations' residual at trial accelerations a (size() each,
+  // free joints included): elastic rows M a_e - r(q, v, p''_F = a_F), free
+  // rows Q_F(q, v, a) - tau_F [N, N m]. One assembly and one evaluation of
+  // the rigid rows: what an implicit method iterates on (free joints only).
+  void coupled_residual(double t, const double* q, const double* v, const double* a, double* R);
+  const Eigen::Matrix3d& joint_mass() const { return A_; }
 
   const System& system() const { return cond_ ? red_ : full_; }
   // The condensed node's map q_o = y - X q_b at the last assembly (quasi-static segments).
@@ -93,6 +105,9 @@ class Dynamics {
   // The coupled solve's workspace (free joints only; sized once).
   Eigen::Vector3d p_ = Eigen::Vector3d::Zero(), pd_ = p_, pdd_ = p_;  // joints [rad, m] and rates
   Eigen::MatrixXd g_;                    // N x (1 + free): M^{-1} r at zero free accelerations, then per unit one
+  Eigen::MatrixXd C_;                    // N x free: dr/dp''_F [kg, kg m ...]
+  Eigen::Matrix3d A_ = Eigen::Matrix3d::Identity();  // free x free in the top left: the free rows' mass [kg m^2, kg ...]
+  Eigen::VectorXd r0_;                   // N: r at zero free accelerations [N, N m]; coupled_residual's M a
   Eigen::VectorXd qf_, vf_, af_;         // 2(n+1) full-size elastic q, qd, qdd
 };
 

@@ -396,10 +396,12 @@ double read_output_interval(Reader o) {
 }
 
 // Resolves the defaults that depend on the element length l (case-format.md).
-// Force-driven runs default to the one method that integrates them so far.
+// Force-driven runs default to generalized-alpha: of the two methods that
+// integrate them so far, the one a stiff mesh does not slow down (docs/
+// coupled-dynamics.md section 6).
 SolverDef read_solver(Reader s, double l, bool coupled) {
   SolverDef sv;
-  sv.method = s.choice("method", kMethodNames, coupled ? Method::dopri5 : sv.method);
+  sv.method = s.choice("method", kMethodNames, coupled ? Method::generalized_alpha : sv.method);
   if (!has_integrator(sv.method))
     throw LoadError(s.path("method"), std::string(to_string(sv.method)) + " is not available in this build");
   sv.dt = s.positive("dt", sv.dt);
@@ -440,9 +442,9 @@ void check_case(const CaseDef& c) {
   const bool coupled = c.drives[0].free || c.drives[1].free || c.drives[2].free;
   if (coupled && c.beam.discretisation == Discretisation::spectral)
     throw LoadError("beam.discretisation", "the spectral reference is kinematically driven only (no free joints)");
-  if (coupled && c.solver.method != Method::dopri5)
-    throw LoadError("solver.method", std::string("force-driven joints are integrated by dopri5 only so far, not ") +
-                                         to_string(c.solver.method));
+  if (coupled && c.solver.method != Method::dopri5 && c.solver.method != Method::generalized_alpha)
+    throw LoadError("solver.method", std::string("force-driven joints are integrated by dopri5 or generalized_alpha "
+                                                 "only so far, not ") + to_string(c.solver.method));
 }
 
 }  // namespace

@@ -265,10 +265,10 @@ TEST_CASE("force-driven joints: bad definitions fail at load with the key's path
   CHECK(error_of([](json& j) { j["solver"]["method"] = "radau9"; }) == "solver.method");
   CHECK(error_of([](json& j) { j["joints"]["slide"] = {{"profile", "force"}, {"start", 2.0}, {"constant", 0.0}}; }) ==
         "joints.slide.profile");
-  // Without solver.method a force-driven case gets dopri5.
+  // Without solver.method a force-driven case gets generalized-alpha.
   json j = free_floating_case();
   j.erase("solver");
-  CHECK(test::model_of(j).solver.method == Method::dopri5);
+  CHECK(test::model_of(j).solver.method == Method::generalized_alpha);
 }
 
 TEST_CASE("every case in cases/coupled loads and runs its first 0.3 s cleanly, its free joints reporting their laws") {
@@ -289,4 +289,36 @@ TEST_CASE("every case in cases/coupled loads and runs its first 0.3 s cleanly, i
     ++n;
   }
   CHECK(n == 4);
+}
+
+TEST_CASE("generalized-alpha on the coupled equations: second order against dopri5 at a tight tolerance (PD-driven theta2, end mass)") {
+  json j = swing_case();
+  j["joints"]["theta2"] = {{"profile", "torque"}, {"start", 0.0},
+                           {"pd", {{"kp", 2e4}, {"kd", 2e3},
+                                   {"reference", {{"profile", "cycloidal"}, {"start", 0.0}, {"delta", 0.5}, {"time", 1.5}}}}}};
+  const Motion ref = record(test::model_of(j), 0.01);  // dopri5, rtol 1e-10
+  auto error_at = [&](double dt, RunStats* stats) {
+    const Model m = test::model_of(j, {"solver.method=generalized_alpha", setting("solver.dt", dt), "solver.rho_inf=1"});
+    Motion r;
+    const RunResult res = simulate(m, 0.01, [&](const Sample& s) {
+      r.theta2.push_back(s.kin->theta2.q);
+      r.tip.push_back(s.tip_deflection);
+    });
+    INFO(res.failure);
+    REQUIRE(res.ok);
+    *stats = res.stats;
+    REQUIRE(r.tip.size() == ref.tip.size());
+    double e = 0, peak = 0;
+    for (size_t i = 0; i < r.tip.size(); ++i) e = std::max(e, std::abs(r.tip[i] - ref.tip[i])), peak = std::max(peak, std::abs(ref.tip[i]));
+    return e / peak;
+  };
+  RunStats sa, sb;
+  const double a = error_at(2e-3, &sa), b = error_at(1e-3, &sb);
+  const double sweeps = double(sb.newton_iters) / sb.steps;
+  INFO("tip error / peak " << a << " (dt 2 ms), " << b << " (1 ms); Newton sweeps per step " << sweeps);
+  CHECK(a / b > 3.0);  // second order: 4
+  CHECK(b < 2e-3);
+  CHECK(sweeps < 6);
+  MESSAGE("generalized-alpha coupled: tip error " << a << " / " << b << " of peak at dt 2 / 1 ms, " << sweeps
+                                                  << " sweeps per step");
 }

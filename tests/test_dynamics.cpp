@@ -142,9 +142,10 @@ TEST_CASE("the step loop does not allocate") {
       CHECK(allocs == 0);
       CHECK(s.t > 0.0);
     }
-  // The coupled solve too (free joints, dopri5): the PD-tracked and the played-back tables.
-  for (std::string c : {"config2_pd_endmass", "config2_played_back_endmass", "torque_step_theta2"}) {
-    const Model m = load_case(test::repo_path("cases/coupled/" + c + ".json"));
+  // The coupled solve too (free joints): the PD-tracked and the played-back tables.
+  for (std::string c : {"config2_pd_endmass", "config2_played_back_endmass", "torque_step_theta2"})
+  for (std::string method : {"generalized_alpha", "dopri5"}) {
+    const Model m = load_case(test::repo_path("cases/coupled/" + c + ".json"), {"solver.method=" + method});
     State s = initial_state(m);
     auto integ = make_integrator(m);
     const double t_end = m.segment_ends.empty() ? m.duration : m.segment_ends[0];
@@ -157,7 +158,7 @@ TEST_CASE("the step loop does not allocate") {
       integ->interpolate(s.t, q, qd);
     }
     const long allocs = test::allocation_count() - before;
-    INFO(c);
+    INFO(c << " " << method);
     CHECK(healthy);
     CHECK(allocs == 0);
   }
