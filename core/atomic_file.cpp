@@ -16,11 +16,14 @@ namespace {
 
 // The live temporaries, where a signal handler can reach them without
 // allocating or locking: fixed slots, each free (0), being filled (1) or live (2).
+// Constant-initialised, so the 64 KB stay untouched .bss until a temporary is
+// claimed (a runtime initialiser faulted in 17 pages at every start-up:
+// docs/performance-notes.md).
 struct Slot {
   std::atomic<int> state{0};
-  char path[1024];
+  char path[1024]{};
 };
-Slot g_slots[64];
+constinit Slot g_slots[64];
 
 Slot* claim(const std::string& path) {
   if (path.size() >= sizeof(Slot::path)) return nullptr;  // too long to track: removed only by the destructor

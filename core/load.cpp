@@ -230,12 +230,10 @@ void apply_overrides(json& j, const std::vector<std::string>& sets) {
     if (eq == std::string::npos || eq == 0)
       throw LoadError("--set " + s, "expected KEY=VALUE");
     const std::string key = s.substr(0, eq), text = s.substr(eq + 1);
-    json value;
-    try {
-      value = json::parse(text);
-    } catch (const json::exception&) {
-      value = text;  // bare words are strings: formulation=consistent
-    }
+    // Bare words are strings: formulation=consistent. Parsed without
+    // exceptions: a process's first throw costs about 0.2 ms (docs/performance-notes.md).
+    json value = json::parse(text, nullptr, false);
+    if (value.is_discarded()) value = text;
     if (value.is_object() || value.is_array())
       throw LoadError(key, "--set takes scalar values only");
     json* node = &j;

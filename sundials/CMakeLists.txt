@@ -7,12 +7,14 @@ if(NOT SLIDELINK_SUNDIALS)
 endif()
 # Plain find_library: Debian's SUNDIALSConfig.cmake drags in MPI, hypre and PETSc targets.
 find_path(SUNDIALS_INCLUDE_DIR cvode/cvode.h)
-find_library(SUNDIALS_CVODE_LIB sundials_cvode)
-find_library(SUNDIALS_NVECSERIAL_LIB sundials_nvecserial)
+# The static archives first: a shared libsundials_cvode is loaded and relocated
+# at every start-up, though only cvode_* runs use it (docs/performance-notes.md).
+find_library(SUNDIALS_CVODE_LIBRARY NAMES libsundials_cvode.a sundials_cvode)
+find_library(SUNDIALS_NVECSERIAL_LIBRARY NAMES libsundials_nvecserial.a sundials_nvecserial)
 # No SUNMatrix or SUNLinSol library: the Newton systems are solved by our own
 # SUNMatrix (the band blocks M, D, K) and direct linear solver (one banded
 # N x N LU, cvode_integrator.hpp).
-if(NOT SUNDIALS_INCLUDE_DIR OR NOT SUNDIALS_CVODE_LIB OR NOT SUNDIALS_NVECSERIAL_LIB)
+if(NOT SUNDIALS_INCLUDE_DIR OR NOT SUNDIALS_CVODE_LIBRARY OR NOT SUNDIALS_NVECSERIAL_LIBRARY)
   message(WARNING "SUNDIALS CVODE not found (apt-get install libsundials-dev): building without "
                   "cvode_bdf/cvode_adams. Configure with -DSLIDELINK_SUNDIALS=OFF to silence this.")
   return()
@@ -23,7 +25,7 @@ target_include_directories(slidelink_sundials PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(slidelink_sundials SYSTEM PRIVATE ${SUNDIALS_INCLUDE_DIR})
 target_link_libraries(slidelink_sundials
   PUBLIC slidelink_core
-  PRIVATE ${SUNDIALS_CVODE_LIB} ${SUNDIALS_NVECSERIAL_LIB})
+  PRIVATE ${SUNDIALS_CVODE_LIBRARY} ${SUNDIALS_NVECSERIAL_LIBRARY})
 target_compile_definitions(slidelink_sundials INTERFACE SLIDELINK_HAVE_SUNDIALS)
 
 # The executable registers cvode_bdf/cvode_adams at start-up (run_cli, app/cli.cpp).
