@@ -2,11 +2,13 @@ find_package(CLI11 REQUIRED)
 add_executable(slidelink main.cpp cli.cpp cmd_core.cpp)
 target_sources(slidelink PRIVATE cmd_converge.cpp)  # converge, estimate (issue 4)
 target_include_directories(slidelink PRIVATE ${PROJECT_SOURCE_DIR})
-# All of core, exported: the render module (below) resolves its core calls
-# against the executable instead of carrying a second copy.
 target_link_libraries(slidelink PRIVATE slidelink_core CLI11::CLI11)
-target_link_options(slidelink PRIVATE -Wl,--whole-archive $<TARGET_FILE:slidelink_core> -Wl,--no-whole-archive)
-set_target_properties(slidelink PROPERTIES ENABLE_EXPORTS ON)
+# libstdc++ and libgcc linked in: loading and relocating libstdc++.so was about
+# 1.5 ms of every start-up (docs/performance-notes.md). Not under the
+# sanitizers, whose runtimes take over operator new.
+if(NOT SLIDELINK_SANITIZE AND NOT SLIDELINK_FUZZ)
+  target_link_options(slidelink PRIVATE -static-libstdc++ -static-libgcc)
+endif()
 if(SLIDELINK_RENDER)
   # The drawing commands' command lines are in the executable; their code and
   # the render stack are in libslidelink_draw.so, opened only when they run.
@@ -15,7 +17,11 @@ if(SLIDELINK_RENDER)
   target_link_libraries(slidelink PRIVATE ${CMAKE_DL_LIBS})
   add_library(slidelink_draw MODULE cmd_render.cpp)
   target_include_directories(slidelink_draw PRIVATE ${PROJECT_SOURCE_DIR})
-  target_link_libraries(slidelink_draw PRIVATE slidelink_render CLI11::CLI11)
+  # Self-contained: its own copy of the core it calls, and the shared libstdc++
+  # the render stack needs; the executable exports nothing and shares no
+  # libstdc++ with it. Static archives' symbols stay local to the module.
+  target_link_libraries(slidelink_draw PRIVATE slidelink_render slidelink_core CLI11::CLI11)
+  target_link_options(slidelink_draw PRIVATE -Wl,--exclude-libs,ALL)
   set_target_properties(slidelink_draw PROPERTIES PREFIX "lib" LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
   add_dependencies(slidelink slidelink_draw)
 endif()

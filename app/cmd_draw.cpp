@@ -1,7 +1,7 @@
 // The drawing commands' command lines, and the module that runs them: the
 // render stack (OSMesa, LLVM, libav*, x264) is opened with dlopen only when a
 // drawing command runs, so run, info, converge, estimate and --help start
-// without it (issue 13; docs/startup.md).
+// without it (issue 13; docs/performance-notes.md).
 #include <dlfcn.h>
 #include <unistd.h>
 

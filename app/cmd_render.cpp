@@ -7,11 +7,14 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <new>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "app/commands.hpp"
 #include "app/draw_args.hpp"
+#include "core/atomic_file.hpp"
 #include "core/load.hpp"
 #include "core/simulate.hpp"
 #include "render/animation.hpp"
@@ -19,6 +22,9 @@
 #include "render/frame_sink.hpp"
 #include "render/plot.hpp"
 #include "render/png_io.hpp"
+#ifdef SLIDELINK_HAVE_SUNDIALS
+#include "sundials/cvode_integrator.hpp"
+#endif
 
 namespace slidelink::app {
 
@@ -228,11 +234,39 @@ int cmd_plot(const PlotArgs& a, const std::vector<std::string>& extras) {
 
 }  // namespace
 
+namespace {
+
+// The module has its own copy of core and its own libstdc++ (app/CMakeLists.txt):
+// so it registers CVODE with its own integrator registry, hands the signals to
+// its own temporaries' slots (the executable has none while a drawing command
+// runs), and lets no exception out, answering as run_cli does.
+template <class F>
+int entry(F&& f) {
+  remove_temporaries_on_signal();
+#ifdef SLIDELINK_HAVE_SUNDIALS
+  register_sundials_integrators();
+#endif
+  try {
+    return f();
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "slidelink: error: out of memory (nothing written)\n");
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "slidelink: error: %s (nothing written)\n", e.what());
+  }
+  return io_error;
+}
+
+}  // namespace
+
 // The module's entry points, looked up by name from app/cmd_draw.cpp.
-extern "C" int slidelink_draw_render(const RenderArgs* a) { return cmd_render(*a); }
-extern "C" int slidelink_draw_sheet(const SheetArgs* a) { return cmd_sheet(*a); }
+extern "C" int slidelink_draw_render(const RenderArgs* a) {
+  return entry([&] { return cmd_render(*a); });
+}
+extern "C" int slidelink_draw_sheet(const SheetArgs* a) {
+  return entry([&] { return cmd_sheet(*a); });
+}
 extern "C" int slidelink_draw_plot(const PlotArgs* a, const std::vector<std::string>* extras) {
-  return cmd_plot(*a, *extras);
+  return entry([&] { return cmd_plot(*a, *extras); });
 }
 
 }  // namespace slidelink::app

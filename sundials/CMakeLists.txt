@@ -27,8 +27,12 @@ target_link_libraries(slidelink_sundials
   PUBLIC slidelink_core
   PRIVATE ${SUNDIALS_CVODE_LIBRARY} ${SUNDIALS_NVECSERIAL_LIBRARY})
 target_compile_definitions(slidelink_sundials INTERFACE SLIDELINK_HAVE_SUNDIALS)
+set_target_properties(slidelink_sundials PROPERTIES POSITION_INDEPENDENT_CODE ON)  # also in the render module
 
 # The executable registers cvode_bdf/cvode_adams at start-up (run_cli, app/cli.cpp).
 if(TARGET slidelink)
   target_link_libraries(slidelink PRIVATE slidelink_sundials)
+endif()
+if(TARGET slidelink_draw)  # its own core, so its own registry (app/cmd_render.cpp)
+  target_link_libraries(slidelink_draw PRIVATE slidelink_sundials)
 endif()
