@@ -17,8 +17,8 @@ add_library(slidelink_render STATIC
 target_include_directories(slidelink_render PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(slidelink_render PRIVATE
   SLIDELINK_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
-# Core's headers only: the render module takes core's code from the
-# executable (app/CMakeLists.txt); programs that link render link core too.
+# Core's headers only: whatever links render links core too (the render
+# module its own copy, app/CMakeLists.txt).
 set_target_properties(slidelink_render PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(slidelink_render
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
