@@ -15,7 +15,7 @@ class GeneralizedAlpha final : public Integrator {
   explicit GeneralizedAlpha(const Model& m)
       : Integrator(m), S_(m.dofs), a_(Eigen::VectorXd::Zero(capacity(m))),
         q0_(a_), v0_(a_), a0_(a_), q1_(a_), v1_(a_), rhs_(a_), tmp_(a_), vs_(a_), g_(a_), d_(a_),
-        Z_(Eigen::MatrixXd::Zero(m.dofs, 3)) {
+        Z_(Eigen::MatrixXd::Zero(m.dofs, 3)), C_(Eigen::MatrixXd::Zero(m.dofs, 3)) {
     const double r = m.solver.rho_inf;
     am_ = (2.0 * r - 1.0) / (r + 1.0);
     af_ = r / (r + 1.0);
@@ -30,6 +30,7 @@ class GeneralizedAlpha final : public Integrator {
     const double span = t_end - s.t;
     const long steps = std::max(1L, static_cast<long>(std::ceil(span / m_.solver.dt - 1e-9)));
     h_ = span / static_cast<double>(steps);
+    jac_age_ = kJacobianAge;  // the mesh status, and with it the sizes, may have changed
     // Restart from the true acceleration of the new segment.
     if (N_ > 0) {
       dyn_.accelerations(t_, q1_.data(), v1_.data(), a_.data());
@@ -97,53 +98,92 @@ class GeneralizedAlpha final : public Integrator {
   // (1 - am) a1 + am a0 must satisfy the coupled equations at (t_f, q_f(a1),
   // v_f(a1)). Newton on their residual (Dynamics::coupled_residual: one
   // assembly and one rigid-row evaluation per sweep) with the iteration
-  // matrix (1 - am) M_c + c_D D + c_K K (PD gains included), M_c = [M, -C; -C^T, A] the coupled
-  // mass matrix of one coupled solve per step: the banded elastic block bordered by the free joints, solved
-  // by its Schur complement. The terms it leaves out (the rigid rows'
+  // matrix (1 - am) M_c + c_D D + c_K K (PD gains included), M_c = [M, -C;
+  // -C^T, A] the coupled mass matrix of a coupled solve (renewed every
+  // kJacobianAge steps or when Newton slows): the banded elastic block
+  // bordered by the free joints, solved by its Schur complement. The terms it leaves out (the rigid rows'
   // dependence on q, v, the elastic rows' on p, p', the mass matrix's on q)
   // make it converge linearly; it stops once a sweep moves q by under 1e-3
   // of the tolerance (measured in docs/coupled-dynamics.md section 6).
   StepOutcome coupled_step(State& s) {
-    const int N = N_, Ne = dyn_.elastic_size(), nF = N - Ne;
-    const double h = cut_to_segment_end(t_, h_), tf = t_ + (1.0 - af_) * h;
+    const int N = N_;
+    const double h = cut_to_segment_end(t_, h_);
     q0_.head(N) = q1_.head(N), v0_.head(N) = v1_.head(N), a0_.head(N) = a_.head(N);
-    const double cM = 1.0 - am_, cD = (1.0 - af_) * gamma_ * h, cK = (1.0 - af_) * beta_ * h * h;
-    const SolverDef& sv = m_.solver;
-    double* a1 = a_.data();  // the iterate
-    auto stage = [&] {       // q_f, v_f into tmp_, vs_; a^am into g_
-      for (int i = 0; i < N; ++i) {
-        tmp_[i] = q0_[i] + (1.0 - af_) * (h * v0_[i] + h * h * ((0.5 - beta_) * a0_[i] + beta_ * a1[i]));
-        vs_[i] = v0_[i] + (1.0 - af_) * h * ((1.0 - gamma_) * a0_[i] + gamma_ * a1[i]);
-        g_[i] = cM * a1[i] + am_ * a0_[i];
-      }
-    };
-    // The coupled solve at the predictor (a1 = a0, also the first iterate:
-    // an explicit acceleration there is far off on a stiff mesh): the mass matrix.
-    stage();
-    dyn_.accelerations(tf, tmp_.data(), vs_.data(), rhs_.data());
+    // The iteration matrix is kept while Newton converges fast with it (it
+    // changes slowly); a new segment, a new step size or a slow step renews it.
+    const bool fresh = jac_age_ >= kJacobianAge || h != jac_h_ || last_sweeps_ > 3;
+    if (fresh) build_iteration_matrix(h);
+    ++jac_age_;
+    StepOutcome o = newton(h);
+    if (!o.ok && !fresh) {  // a stale matrix: once more with a new one, from the same start
+      a_.head(N) = a0_.head(N);
+      build_iteration_matrix(h);
+      o = newton(h);
+    }
+    if (!o.ok) return o;
+    for (int i = 0; i < N; ++i) {
+      q1_[i] = q0_[i] + (h * v0_[i] + h * h * ((0.5 - beta_) * a0_[i] + beta_ * a_[i]));
+      v1_[i] = v0_[i] + h * ((1.0 - gamma_) * a0_[i] + gamma_ * a_[i]);
+    }
+    accept_step(step_end(h), h, q1_.data(), v1_.data(), s);
+    return {};
+  }
+
+  double cM() const { return 1.0 - am_; }
+  double cD(double h) const { return (1.0 - af_) * gamma_ * h; }
+  double cK(double h) const { return (1.0 - af_) * beta_ * h * h; }
+
+  // q_f, v_f (at t_{n+1-af}) into tmp_, vs_ and a^am into g_, from the iterate a_.
+  void stage(double h) {
+    for (int i = 0; i < N_; ++i) {
+      tmp_[i] = q0_[i] + (1.0 - af_) * (h * v0_[i] + h * h * ((0.5 - beta_) * a0_[i] + beta_ * a_[i]));
+      vs_[i] = v0_[i] + (1.0 - af_) * h * ((1.0 - gamma_) * a0_[i] + gamma_ * a_[i]);
+      g_[i] = cM() * a_[i] + am_ * a0_[i];
+    }
+  }
+
+  // The coupled solve at the predictor (a1 = a0, which is also the first
+  // iterate: an explicit acceleration is far off on a stiff mesh) gives M_c;
+  // then S_e factored, Z = S_e^-1 C and the Schur complement.
+  void build_iteration_matrix(double h) {
+    const int Ne = dyn_.elastic_size(), nF = N_ - Ne;
+    stage(h);
+    dyn_.accelerations(t_ + (1.0 - af_) * h, tmp_.data(), vs_.data(), rhs_.data());
     ++stats_.rhs_evals;
     const System& sys = dyn_.system();
     const Eigen::MatrixXd& C = dyn_.coupling_columns();
-    const Eigen::Matrix3d& A = dyn_.joint_mass();
+    C_.leftCols(nF).topRows(Ne) = C.leftCols(nF).topRows(Ne);
+    A_ = dyn_.joint_mass();
     S_.reset(Ne);
     for (int i = 0; i < Ne; ++i)
       for (int j = std::max(0, i - BandMatrix::p); j <= std::min(Ne - 1, i + BandMatrix::p); ++j)
-        S_(i, j) = cM * sys.M(i, j) + cK * sys.K(i, j) + (sys.has_D ? cD * sys.D(i, j) : 0.0);
-    if (!S_.factor()) return {false, "singular effective matrix (generalized-alpha)"};
+        S_(i, j) = cM() * sys.M(i, j) + cK(h) * sys.K(i, j) + (sys.has_D ? cD(h) * sys.D(i, j) : 0.0);
+    factored_ = S_.factor();
     Eigen::Matrix3d schur = Eigen::Matrix3d::Identity();  // cM A - cM^2 C^T S_e^-1 C; unused rows identity
-    for (int k = 0; k < nF; ++k) {
-      for (int i = 0; i < Ne; ++i) Z_(i, k) = C(i, k);
+    for (int k = 0; k < nF && factored_; ++k) {
+      for (int i = 0; i < Ne; ++i) Z_(i, k) = C_(i, k);
       S_.solve(Z_.col(k).data());
     }
     for (int r = 0; r < nF; ++r)
-      for (int k = 0; k < nF; ++k) schur(r, k) = cM * A(r, k) - cM * cM * C.col(r).head(Ne).dot(Z_.col(k).head(Ne));
+      for (int k = 0; k < nF; ++k)
+        schur(r, k) = cM() * A_(r, k) - cM() * cM() * C_.col(r).head(Ne).dot(Z_.col(k).head(Ne));
     // A PD law's own stiffness and damping: against the rows' effective inertia
     // with the beam free to flex (the Schur complement) they are not small.
     for (int r = 0; r < nF; ++r) {
       const ForceLaw& law = m_.drives[m_.free_index[r]].force;
-      if (law.kind == ForceLaw::Kind::pd) schur(r, r) += cK * law.kp + cD * law.kd;
+      if (law.kind == ForceLaw::Kind::pd) schur(r, r) += cK(h) * law.kp + cD(h) * law.kd;
     }
-    const Eigen::PartialPivLU<Eigen::Matrix3d> lu(schur);
+    lu_.compute(schur);
+    jac_age_ = 0;
+    jac_h_ = h;
+  }
+
+  // Newton from the iterate a_ to the step's accelerations.
+  StepOutcome newton(double h) {
+    if (!factored_) return {false, "singular effective matrix (generalized-alpha)"};
+    const int N = N_, Ne = dyn_.elastic_size(), nF = N - Ne;
+    const double tf = t_ + (1.0 - af_) * h, c = cM();
+    const SolverDef& sv = m_.solver;
     // Sweeps on the cheap residual while they contract; where they do not
     // (a free segment just released, its stiffness EI/eps^3 coupling into the
     // rigid rows through the shortening), on the accelerations of a coupled
@@ -152,18 +192,20 @@ class GeneralizedAlpha final : public Integrator {
     double last = INFINITY;
     for (int it = 0;; ++it) {
       if (it == 60) return {false, "Newton on the coupled equations did not converge (generalized-alpha)"};
-      stage();
+      stage(h);
       if (!exact) {
         dyn_.coupled_residual(tf, tmp_.data(), vs_.data(), g_.data(), rhs_.data());
       } else {
         dyn_.accelerations(tf, tmp_.data(), vs_.data(), rhs_.data());
+        const Eigen::MatrixXd& C = dyn_.coupling_columns();
+        const Eigen::Matrix3d& A = dyn_.joint_mass();
         for (int i = 0; i < N; ++i) g_[i] -= rhs_[i];
-        sys.M.multiply(g_.data(), rhs_.data());
+        dyn_.system().M.multiply(g_.data(), rhs_.data());
         for (int k = 0; k < nF; ++k) {
           const double gj = g_[Ne + k];
           for (int i = 0; i < Ne; ++i) rhs_[i] -= C(i, k) * gj;
           double Rk = -C.col(k).head(Ne).dot(g_.head(Ne));
-          for (int c = 0; c < nF; ++c) Rk += A(k, c) * g_[Ne + c];
+          for (int r = 0; r < nF; ++r) Rk += A(k, r) * g_[Ne + r];
           rhs_[Ne + k] = Rk;
         }
       }
@@ -173,33 +215,28 @@ class GeneralizedAlpha final : public Integrator {
       Eigen::Vector3d Rj = Eigen::Vector3d::Zero();
       for (int k = 0; k < nF; ++k) Rj[k] = rhs_[Ne + k];
       S_.solve(rhs_.data());  // S_e^-1 R_e
-      for (int k = 0; k < nF; ++k) Rj[k] += cM * C.col(k).head(Ne).dot(rhs_.head(Ne));
-      const Eigen::Vector3d dj = lu.solve(Rj);
+      for (int k = 0; k < nF; ++k) Rj[k] += c * C_.col(k).head(Ne).dot(rhs_.head(Ne));
+      const Eigen::Vector3d dj = lu_.solve(Rj);
       double moved = 0.0;  // the sweep's change of q_{n+1}, in units of the tolerance
       for (int i = 0; i < N; ++i) {
         double d = i < Ne ? rhs_[i] : dj[i - Ne];
         if (i < Ne)
-          for (int k = 0; k < nF; ++k) d += cM * Z_(i, k) * dj[k];
+          for (int k = 0; k < nF; ++k) d += c * Z_(i, k) * dj[k];
         d_[i] = d;
         const double mv = std::abs(beta_ * h * h * d) / (sv.atol + sv.rtol * std::abs(q0_[i] + h * v0_[i]));
         moved = mv > moved || std::isnan(mv) ? mv : moved;
       }
       if (!exact && (!std::isfinite(moved) || (it >= 1 && moved > 0.5 * last))) {
-        exact = true;  // not contracting: keep a1 as it was and change residuals
+        exact = true;  // not contracting: keep the iterate and change residuals
         last = INFINITY;
         continue;
       }
       if (!std::isfinite(moved)) return {false, "NaN in the coupled Newton iteration (generalized-alpha)"};
-      for (int i = 0; i < N; ++i) a1[i] -= d_[i];
-      if (moved < 1e-3) break;
+      for (int i = 0; i < N; ++i) a_[i] -= d_[i];
+      last_sweeps_ = it + 1;
+      if (moved < 1e-3) return {};
       last = moved;
     }
-    for (int i = 0; i < N; ++i) {
-      q1_[i] = q0_[i] + (h * v0_[i] + h * h * ((0.5 - beta_) * a0_[i] + beta_ * a1[i]));
-      v1_[i] = v0_[i] + h * ((1.0 - gamma_) * a0_[i] + gamma_ * a1[i]);
-    }
-    accept_step(step_end(h), h, q1_.data(), v1_.data(), s);
-    return {};
   }
 
   BandMatrix S_;              // N x N effective matrix [kg ...]
@@ -212,6 +249,14 @@ class GeneralizedAlpha final : public Integrator {
   Eigen::MatrixXd Z_;               // N x 3: S_e^-1 C (coupled steps)
   double am_ = 0, af_ = 0, gamma_ = 0.5, beta_ = 0.25;  // the method's parameters from rho_inf
   double h_ = 0;              // the segment's step [s]
+  static constexpr int kJacobianAge = 20;  // steps an iteration matrix serves at most
+  Eigen::MatrixXd C_;            // N x 3: the coupled mass matrix's border C of the last renewal [kg ...]
+  Eigen::Matrix3d A_ = Eigen::Matrix3d::Identity();  // its free-rows block [kg m^2 ...]
+  Eigen::PartialPivLU<Eigen::Matrix3d> lu_;          // the Schur complement, factored
+  bool factored_ = false;        // S_ factored at the last renewal
+  int jac_age_ = kJacobianAge;   // steps since the renewal (kJacobianAge: renew at the next step)
+  double jac_h_ = 0;             // the step it was built for [s]
+  int last_sweeps_ = 0;          // Newton sweeps of the last step
 };
 
 }  // namespace

@@ -100,7 +100,8 @@ double Integrator::cut_to_segment_end(double t, double h_prop) const {
 std::string Integrator::trial_step(double h_prop, double& h) const {
   const SolverDef& sv = m_.solver;
   h = cut_to_segment_end(t_, h_prop);
-  if (h < sv.h_min * std::max(1.0, std::abs(t_)) && t_end_ - t_ > h) {
+  // A proposal that is not a number (derivatives that overflowed) collapses too.
+  if (!std::isfinite(h) || (h < sv.h_min * std::max(1.0, std::abs(t_)) && t_end_ - t_ > h)) {
     char buf[128];
     std::snprintf(buf, sizeof buf, "step-size collapse (h = %.3g s < h_min)", h);
     return buf;

@@ -1,6 +1,6 @@
-// Input that can never crash it (issue 13): every case in cases/ with each
-// scalar key set to each hostile value is either refused at load with the
-// key's path (LoadError) or runs to a clean RunResult. Anything else (another
+// Input that can never crash it (issue 13): every case in cases/ (stress/ and
+// coupled/ too) with each scalar key set to each hostile value is either
+// refused at load with the key's path (LoadError) or runs to a clean RunResult. Anything else (another
 // exception, an abort, a UBSan report in the sanitizer build) fails.
 #include <optional>
 #include <doctest/doctest.h>
@@ -35,7 +35,7 @@ TEST_CASE("every case x every scalar key x {0, -1, 1e308, 1e-308, nan, inf, \"\"
       "solver.h_min", "solver.max_steps", "joints.slide.rate", "joints.slide.delta", "joints.slide.time",
       "joints.slide.begin", "joints.theta1.profile", "joints.theta2.start"};
   long loads = 0, refused = 0, runs = 0;
-  for (const std::string dir : {"cases", "cases/stress"})
+  for (const std::string dir : {"cases", "cases/stress", "cases/coupled"})
     for (const auto& entry : std::filesystem::directory_iterator(test::repo_path(dir))) {
       if (entry.path().extension() != ".json") continue;
       std::ifstream in(entry.path());

@@ -31,7 +31,7 @@ cmake --build build-fuzz --target "${targets[@]}" >/dev/null
 fuzz() {  # one target; absolute paths, since fuzz_cli runs its commands in a scratch directory
   local t=$1 dict seeds
   case $t in
-    fuzz_load) seeds=(fuzz/seeds/load cases cases/stress); dict=fuzz/dict/case.dict ;;
+    fuzz_load) seeds=(fuzz/seeds/load cases cases/stress cases/coupled); dict=fuzz/dict/case.dict ;;
     fuzz_set) seeds=(fuzz/seeds/set); dict=fuzz/dict/set.dict ;;
     fuzz_cli) seeds=(fuzz/seeds/cli); dict=fuzz/dict/cli.dict ;;
   esac
