@@ -79,7 +79,14 @@ fi
 echo earlier > "$tmp/keep.csv"
 "$bin" run "$cases/fig04_deploy.json" --set formulation=consistent --set beam.elements=256 --set solver.rtol=1e-10 \
   --csv "$tmp/keep.csv" -q & pid=$!
-sleep 0.3; kill -INT $pid; wait $pid; rc=$?
+# A background job starts with SIGINT ignored: signal only once the tool has
+# its handler (bit 2 of SigCgt), or a slow start-up (ASan, a busy machine) loses it.
+for _ in $(seq 300); do
+  cgt=$(awk '/^SigCgt/ {print $2}' /proc/$pid/status 2>/dev/null) || break
+  [ -n "$cgt" ] && (( 0x$cgt & 2 )) && break
+  sleep 0.02
+done
+sleep 0.2; kill -INT $pid; wait $pid; rc=$?
 check "SIGINT during a run exits 130, the earlier CSV untouched (got $rc)" '[ $rc = 130 ] && [ "$(cat "$tmp/keep.csv")" = earlier ] && [ -z "$(ls -A "$tmp" | grep part)" ]'
 if "$bin" --help | grep -q contact-sheet; then
   "$bin" render "$cases/stress/free_vibration_1000s.json" --set duration=10000 --fps 240 --mp4 "$tmp/big.mp4" -q 2>"$tmp/err"; rc=$?
