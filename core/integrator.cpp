@@ -73,11 +73,7 @@ StepOutcome Integrator::start_segment(const State& s, double t_end) {
   return {};
 }
 
-void Integrator::load(const State& s, double* q, double* v) const {
-  const int off = dyn_.offset(), Ne = dyn_.elastic_size();
-  for (int i = 0; i < Ne; ++i) q[i] = s.q[off + i], v[i] = s.qd[off + i];
-  for (int k = 0; k < m_.free_joints; ++k) q[Ne + k] = s.p[m_.free_index[k]], v[Ne + k] = s.pd[m_.free_index[k]];
-}
+void Integrator::load(const State& s, double* q, double* v) const { dyn_.gather(s.q, s.qd, s.p, s.pd, q, v); }
 
 void Integrator::unpack(double t, const double* qi, const double* vi, Eigen::VectorXd& q, Eigen::VectorXd& qd,
                         Eigen::Vector3d& p, Eigen::Vector3d& pd) {

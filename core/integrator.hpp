@@ -47,6 +47,14 @@ class Dynamics {
   // each): M^{-1} r for kinematically driven runs, the coupled solve with
   // free joints. Assembles at t.
   void accelerations(double t, const double* q, const double* v, double* a);
+  // The integrated coordinates (size() each) of a full-size elastic q, qd
+  // and the joints p, pd: the inverse of reconstruct's layout.
+  void gather(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, const Eigen::Vector3d& p,
+              const Eigen::Vector3d& pd, double* yq, double* yv) const {
+    const int off = offset(), Ne = elastic_size();
+    for (int i = 0; i < Ne; ++i) yq[i] = q[off + i], yv[i] = qd[off + i];
+    for (int k = 0; k < m_.free_joints; ++k) yq[Ne + k] = p[m_.free_index[k]], yv[Ne + k] = pd[m_.free_index[k]];
+  }
   // Fills the condensed node of full-size q, qd from the rest at time t
   // (assembles at t); no-op without condensation. p, pd: the joints then
   // (free ones read; theta1, theta2, L).

@@ -65,8 +65,7 @@ class SampleAccelerations {
     const int N = dyn_.size(), Ne = dyn_.elastic_size(), off = dyn_.offset();
     if (!ready_ || N == 0) return qdd_;
     double *yq = y_.data(), *yv = yq + N, *a = yv + N;
-    for (int i = 0; i < Ne; ++i) yq[i] = q[off + i], yv[i] = qd[off + i];
-    for (int k = 0; k < m_.free_joints; ++k) yq[Ne + k] = p[m_.free_index[k]], yv[Ne + k] = pd[m_.free_index[k]];
+    dyn_.gather(q, qd, p, pd, yq, yv);
     dyn_.accelerations(t, yq, yv, a);
     for (int i = 0; i < Ne; ++i) qdd_[off + i] = a[i];
     if (off > dyn_.mesh().dof_offset)
