@@ -394,12 +394,9 @@ double read_output_interval(Reader o) {
 }
 
 // Resolves the defaults that depend on the element length l (case-format.md).
-// Force-driven runs default to generalized-alpha: of the two methods that
-// integrate them so far, the one a stiff mesh does not slow down (docs/
-// coupled-dynamics.md section 6).
-SolverDef read_solver(Reader s, double l, bool coupled) {
+SolverDef read_solver(Reader s, double l) {
   SolverDef sv;
-  sv.method = s.choice("method", kMethodNames, coupled ? Method::generalized_alpha : sv.method);
+  sv.method = s.choice("method", kMethodNames, sv.method);
   if (!has_integrator(sv.method))
     throw LoadError(s.path("method"), std::string(to_string(sv.method)) + " is not available in this build");
   sv.dt = s.positive("dt", sv.dt);
@@ -440,9 +437,9 @@ void check_case(const CaseDef& c) {
   const bool coupled = c.drives[0].free || c.drives[1].free || c.drives[2].free;
   if (coupled && c.beam.discretisation == Discretisation::spectral)
     throw LoadError("beam.discretisation", "the spectral reference is kinematically driven only (no free joints)");
-  if (coupled && c.solver.method != Method::dopri5 && c.solver.method != Method::generalized_alpha)
-    throw LoadError("solver.method", std::string("force-driven joints are integrated by dopri5 or generalized_alpha "
-                                                 "only so far, not ") + to_string(c.solver.method));
+  if (coupled && (c.solver.method == Method::cvode_bdf || c.solver.method == Method::cvode_adams))
+    throw LoadError("solver.method", std::string("force-driven joints are integrated by radau9, radau5, "
+                                                 "generalized_alpha or dopri5, not ") + to_string(c.solver.method));
 }
 
 }  // namespace
@@ -461,8 +458,7 @@ Model model_from_json(const json& j, const std::string& default_name) {
   const Eigen::Vector2d g = read_gravity(top);
   const double duration = top.positive("duration");
   const double interval = read_output_interval(top.object("output", false));
-  SolverDef solver = read_solver(top.object("solver", false), beam.length / beam.elements,
-                                 joints.drives[0].free || joints.drives[1].free || joints.drives[2].free);
+  SolverDef solver = read_solver(top.object("solver", false), beam.length / beam.elements);
   top.finish();
   CaseDef c{.name = std::move(name), .description = std::move(description), .formulation = form,
             .beam = beam, .hub = hub, .arm = arm, .theta1 = joints.theta1, .theta2 = joints.theta2,

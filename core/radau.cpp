@@ -14,11 +14,14 @@
 //   core/radau_stages.hpp   the stage equations and their (transformed) solve
 //   core/radau_control.hpp  the error estimate and the step-size controller
 //   core/radau_dense.hpp    dense output
+//   core/radau_coupled.hpp  the nonlinear stage equations of free joints,
+//   core/radau_border.hpp   and their bordered blocks
 // and here the step that ties them together.
 #include <string>
 
 #include "core/integrator.hpp"
 #include "core/radau_control.hpp"
+#include "core/radau_coupled.hpp"
 #include "core/radau_dense.hpp"
 #include "core/radau_stages.hpp"
 #include "core/radau_tableau.hpp"
@@ -33,15 +36,19 @@ template <int S>
 class RadauIIA final : public Integrator {
  public:
   explicit RadauIIA(const Model& m)
-      : Integrator(m), stages_(m, tb_), control_(m.solver, m.dofs), dense_(tb_, m.dofs),
-        q0_(Eigen::VectorXd::Zero(m.dofs)), v0_(q0_), a0_(q0_), r0_(q0_), q1_(q0_), v1_(q0_), a1_(q0_) {}
+      : Integrator(m), stages_(m, tb_), control_(m.solver, capacity(m)), dense_(tb_, capacity(m)),
+        q0_(Eigen::VectorXd::Zero(capacity(m))), v0_(q0_), a0_(q0_), r0_(q0_), q1_(q0_), v1_(q0_), a1_(q0_) {}
 
   StepOutcome begin_segment(const State& s, double t_end) override {
     if (StepOutcome o = start_segment(s, t_end); !o.ok) return o;
     stages_.begin_segment();
     control_.begin_segment();
     load(s, q0_.data(), v0_.data());
-    if (N_ > 0) {
+    if (N_ > 0 && m_.free_joints) {
+      dyn_.accelerations(t_, q0_.data(), v0_.data(), a0_.data());
+      ++stats_.rhs_evals;
+      if (h_ <= 0.0) h_ = m_.solver.dt > 0.0 ? m_.solver.dt : 1e-3;
+    } else if (N_ > 0) {
       // The true acceleration of the new segment, and F0 for the error estimate.
       dyn_.assemble_at(t_);
       ++stats_.rhs_evals;
@@ -58,6 +65,7 @@ class RadauIIA final : public Integrator {
       pass_empty_segment(s);
       return {};
     }
+    if (m_.free_joints) return coupled_step(s);
     for (;;) {
       double h = 0.0;
       if (std::string why = trial_step(h_, h); !why.empty()) return {false, why};
@@ -92,6 +100,44 @@ class RadauIIA final : public Integrator {
   }
 
  private:
+  // With free joints (core/radau_coupled.hpp): a step whose Newton sweeps
+  // do not converge is retried at half size (RADAU5's rule), and the
+  // estimate runs on the bordered operators with F0 = M_c a0.
+  StepOutcome coupled_step(State& s) {
+    for (;;) {
+      double h = 0.0;
+      if (std::string why = trial_step(h_, h); !why.empty()) {
+        if (newton_failed_) why += " after the coupled Newton iteration failed to converge";
+        return {false, why};
+      }
+      const BlockShifts<S> shifts(tb_, h);
+      const radau::StepStart start{t_, h, q0_.data(), v0_.data(), a0_.data(), dense_.a_start(), h_last_};
+      if (!stages_.solve_coupled(dyn_, shifts, start, stats_)) {
+        ++stats_.rejected;
+        newton_failed_ = true;
+        h_ = 0.5 * h;
+        continue;
+      }
+      newton_failed_ = false;
+      set_step_end(h);
+      const radau::CoupledOps<S> ops{dyn_.system(), stages_.border(), stages_.real_block(), shifts.mu0};
+      ops.mass(a0_.data(), r0_.data());
+      const double err = control_.estimate(ops, stages_, tb_, h, shifts.mu0, {q0_.data(), v0_.data(), r0_.data(), q1_.data()}, N_);
+      const double h_next = control_.next_step(h, err);
+      if (err > 1.0) {
+        ++stats_.rejected;
+        h_ = h_next;
+        continue;
+      }
+      dense_.keep_start(q0_.data(), v0_.data(), a0_.data(), N_);
+      q0_.head(N_) = q1_.head(N_), v0_.head(N_) = v1_.head(N_), a0_.head(N_) = a1_.head(N_);
+      stages_.accept();
+      if (h >= h_ || h_next < h_) h_ = h_next;
+      accept_step(step_end(h), h, q0_.data(), v0_.data(), s);
+      return {};
+    }
+  }
+
   // The step end from the solved stages: q1_, v1_, a1_ (stage S).
   void set_step_end(double h) {
     const double* acc = stages_.acc();
@@ -119,6 +165,7 @@ class RadauIIA final : public Integrator {
   Eigen::VectorXd r0_;            // N: f - D v - K q at t_ (= M a) [N ...]
   Eigen::VectorXd q1_, v1_, a1_;  // N: the trial step's end [m, m/s, m/s^2 ...]
   double h_ = 0.0;                // the next step's proposal [s]
+  bool newton_failed_ = false;    // the last coupled trial's sweeps did not converge
 };
 
 }  // namespace

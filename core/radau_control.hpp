@@ -19,6 +19,18 @@ struct StepEnds {
   const double* q1;  // displacements at the step end [m, rad]
 };
 
+// The step's operators for the estimate, kinematically driven: the elastic
+// M, D, K at the step end and the factored real block E.
+struct LinearOps {
+  const System& sys;
+  const BandMatrix& E;
+  bool has_D() const { return sys.has_D; }
+  void mass(const double* x, double* y) const { sys.M.multiply(x, y); }
+  void damping(const double* x, double* y) const { sys.D.multiply(x, y); }
+  void stiffness(const double* x, double* y) const { sys.K.multiply(x, y); }
+  void solve(double* x) const { E.solve(x); }
+};
+
 template <int S>
 class StepControl {
  public:
@@ -35,8 +47,14 @@ class StepControl {
   // over (q, v): accepted when <= 1.
   double estimate(const Dynamics& dyn, const StageSolver<S>& stages, const Tableau<S>& tb, double h, double mu0,
                   const StepEnds& e) {
-    const int N = dyn.size();
-    const System& sys = dyn.system();  // assembled at the step end (c_S = 1)
+    if (!stages.real_block_factored()) return 1e10;
+    return estimate(LinearOps{dyn.system(), stages.real_block()}, stages, tb, h, mu0, e, dyn.size());
+  }
+  // The same on the operators ops (LinearOps, or the bordered ones of free
+  // joints): M, D, K products and the real block's solve.
+  template <class Ops>
+  double estimate(const Ops& ops, const StageSolver<S>& stages, const Tableau<S>& tb, double h, double mu0,
+                  const StepEnds& e, int N) {
     const double* acc = stages.acc();
     for (int i = 0; i < N; ++i) {
       double zq = 0.0, zv = 0.0;
@@ -49,25 +67,24 @@ class StepControl {
       z_q_[i] = zq / h;
       tmp_[i] = zv / h;
     }
-    sys.M.multiply(tmp_.data(), mz_v_.data());
+    ops.mass(tmp_.data(), mz_v_.data());
     for (int i = 0; i < N; ++i) err_q_[i] = e.v0[i] + z_q_[i], err_v_[i] = e.r0[i] + mz_v_[i];  // c = F0 + Mbar z
-    if (!stages.real_block_factored()) return 1e10;
-    solve_estimate(sys, stages.real_block(), mu0, N);
+    solve_estimate(ops, mu0, N);
     double err = norm(h, e, N);
     if (err >= 1.0 && (first_ || rejected_last_)) {
       // Refinement (RADAU5): F0 replaced by F(t0, y0 + e), linear here:
       // (v0 + e_v, r0 - K e_q - D e_v); tames stiff components the plain
       // estimate overstates.
-      sys.K.multiply(err_q_.data(), tmp_.data());
-      if (sys.has_D) {
-        sys.D.multiply(err_v_.data(), tmp2_.data());
+      ops.stiffness(err_q_.data(), tmp_.data());
+      if (ops.has_D()) {
+        ops.damping(err_v_.data(), tmp2_.data());
         for (int i = 0; i < N; ++i) tmp_[i] += tmp2_[i];
       }
       for (int i = 0; i < N; ++i) {
         err_q_[i] = e.v0[i] + err_v_[i] + z_q_[i];
         err_v_[i] = e.r0[i] - tmp_[i] + mz_v_[i];
       }
-      solve_estimate(sys, stages.real_block(), mu0, N);
+      solve_estimate(ops, mu0, N);
       err = norm(h, e, N);
     }
     return std::isfinite(err) ? err : 1e10;
@@ -101,12 +118,13 @@ class StepControl {
   }
 
  private:
-  // (err_q_, err_v_) = (c_q, c_v) in, (e_q, e_v) out; E the factored real block.
-  void solve_estimate(const System& sys, const BandMatrix& E, double sg, int N) {
-    sys.M.multiply(err_q_.data(), tmp_.data());
-    if (sys.has_D) sys.D.multiply(err_q_.data(), tmp2_.data());
-    for (int i = 0; i < N; ++i) tmp_[i] = err_v_[i] + sg * tmp_[i] + (sys.has_D ? tmp2_[i] : 0.0);
-    E.solve(tmp_.data());
+  // (err_q_, err_v_) = (c_q, c_v) in, (e_q, e_v) out, through ops' real block.
+  template <class Ops>
+  void solve_estimate(const Ops& ops, double sg, int N) {
+    ops.mass(err_q_.data(), tmp_.data());
+    if (ops.has_D()) ops.damping(err_q_.data(), tmp2_.data());
+    for (int i = 0; i < N; ++i) tmp_[i] = err_v_[i] + sg * tmp_[i] + (ops.has_D() ? tmp2_[i] : 0.0);
+    ops.solve(tmp_.data());
     for (int i = 0; i < N; ++i) {
       const double cq = err_q_[i];
       err_q_[i] = tmp_[i];

@@ -22,6 +22,7 @@
 #include <complex>
 
 #include "core/integrator.hpp"
+#include "core/radau_border.hpp"
 #include "core/radau_tableau.hpp"
 
 namespace slidelink::radau {
@@ -70,6 +71,12 @@ class StageSolver {
   // Assembles the stage equations of the step st (at the S stage times) and
   // solves them into acc(). False if every way of solving them failed.
   bool solve(Dynamics& dyn, const BlockShifts<S>& sh, const StepStart& st, RunStats& stats);
+  // The same for free joints (core/radau_coupled.hpp): Newton on the
+  // nonlinear stage equations. False if it does not converge: the step is
+  // retried smaller.
+  bool solve_coupled(Dynamics& dyn, const BlockShifts<S>& sh, const StepStart& st, RunStats& stats);
+  // The bordered blocks of the last solve_coupled.
+  const CoupledBorder<S>& border() const { return border_; }
   // The solved step is accepted: its stage accelerations become last().
   void accept() { acc_last_.swap(acc_), has_last_ = true; }
   // S N, interleaved (S i + s): the stage accelerations of the last solve /
@@ -85,8 +92,14 @@ class StageSolver {
   using MatW = Eigen::Matrix<double, 2 * S, 2 * S>;  // (stage s, first-node DOF al) -> 2 s + al
 
   void assemble_stages(Dynamics& dyn, const StepStart& st, RunStats& stats);
-  bool factor_blocks(const System& sys, const BlockShifts<S>& sh);
+  bool factor_blocks(const System& sys, const BlockShifts<S>& sh, int n, bool complex_blocks);
   bool newton(const System& sys, const BlockShifts<S>& sh, const StepStart& st, RunStats& stats);
+  // RADAU5's simplified Newton loop: residual() fills residual_ (stage-major,
+  // rhs - operator(A)) from the stage sums, solve_blocks() takes its
+  // transform w_real_, w_cplx_ to the block solutions.
+  template <class Residual, class SolveBlocks>
+  bool sweeps(const BlockShifts<S>& sh, const StepStart& st, RunStats& stats, Residual&& residual,
+              SolveBlocks&& solve_blocks);
   void initial_guess(const StepStart& st);
   double newton_update(const BlockShifts<S>& sh, const StepStart& st);
   bool setup_correction(const System& sys, const BlockShifts<S>& sh, double h, double threshold);
@@ -119,16 +132,22 @@ class StageSolver {
   bool real_ok_ = false;           // real_ factored
   bool has_last_ = false;          // acc_last_ holds a step of this segment
   double conv_rate_ = 1.0;         // Newton: theta / (1 - theta) of the last sweep (RADAU5's faccon)
+  // Free joints: the border of the blocks and the stage states Q_s, V_s.
+  CoupledBorder<S> border_;
+  Eigen::VectorXd stage_q_, stage_v_;  // N + free: one stage's displacements and velocities [m, m/s ...]
 };
 
 template <int S>
 StageSolver<S>::StageSolver(const Model& m, const Tableau<S>& tb)
     : m_(m), tb_(tb), real_(m.dofs), coupled_(S * m.dofs, S * (BandMatrix::p + 1) - 1, S * (BandMatrix::p + 1) - 1),
-      acc_(Eigen::VectorXd::Zero(S * m.dofs)), acc_last_(acc_), stage_rhs_(acc_), residual_(acc_),
-      stage_acc_(acc_), stage_dq_(acc_), stage_dv_(acc_), w_real_(Eigen::VectorXd::Zero(m.dofs)) {
+      acc_(Eigen::VectorXd::Zero(S * (m.dofs + m.free_joints))), acc_last_(acc_), stage_rhs_(acc_), residual_(acc_),
+      stage_acc_(acc_), stage_dq_(acc_), stage_dv_(acc_), w_real_(Eigen::VectorXd::Zero(m.dofs + m.free_joints)),
+      border_(m.free_joints ? m.dofs : 0), stage_q_(Eigen::VectorXd::Zero(m.free_joints ? m.dofs + 3 : 0)),
+      stage_v_(stage_q_) {
   for (int s = 0; s < S; ++s)
     stage_M_[s].reserve(m.dofs), stage_D_[s].reserve(m.dofs), stage_K_[s].reserve(m.dofs);
-  for (int k = 1; k < blocks; ++k) cplx_[k].reserve(m.dofs), w_cplx_[k] = Eigen::VectorXcd::Zero(m.dofs);
+  for (int k = 1; k < blocks; ++k)
+    cplx_[k].reserve(m.dofs), w_cplx_[k] = Eigen::VectorXcd::Zero(m.dofs + m.free_joints);
   for (int k = 0; k < blocks; ++k)
     for (int s = 0; s < S; ++s)
       for (int j = 0; j < S; ++j) block_part_[k][s][j] = tb_.V[s][k] * tb_.Vi[k][j];
@@ -144,7 +163,7 @@ bool StageSolver<S>::solve(Dynamics& dyn, const BlockShifts<S>& sh, const StepSt
   assemble_stages(dyn, st, stats);
   const System& sys = dyn.system();  // at the step end
   const StageSolve mode = m_.solver.stage_solve;
-  bool ok = factor_blocks(sys, sh) && mode != StageSolve::coupled;
+  bool ok = factor_blocks(sys, sh, N_, mode != StageSolve::coupled) && mode != StageSolve::coupled;
   const bool can_correct = ok && N_ >= 2 && mode == StageSolve::transformed;
   // Below a 1% change the sweeps converge without the correction, whose
   // cost would not pay there (docs/integrators.md).
@@ -172,10 +191,11 @@ void StageSolver<S>::assemble_stages(Dynamics& dyn, const StepStart& st, RunStat
   }
 }
 
-// The transformed blocks on the step-end matrices, factored.
+// The transformed blocks on the step-end matrices (the first n DOFs),
+// factored: the real one, and the complex ones too if complex_blocks.
 template <int S>
-bool StageSolver<S>::factor_blocks(const System& sys, const BlockShifts<S>& sh) {
-  const int N = N_;
+bool StageSolver<S>::factor_blocks(const System& sys, const BlockShifts<S>& sh, int n, bool complex_blocks) {
+  const int N = n;
   constexpr int p = BandMatrix::p;
   const double mu0 = sh.mu0;
   for (int k = 1; k < blocks; ++k) cplx_[k].reset(N);
@@ -187,7 +207,7 @@ bool StageSolver<S>::factor_blocks(const System& sys, const BlockShifts<S>& sh) 
       for (int k = 1; k < blocks; ++k) cplx_[k](i, j) = sh.mu2[k] * Mij + sh.mu[k] * Dij + Kij;
     }
   real_ok_ = real_.factor();
-  if (!real_ok_ || m_.solver.stage_solve == StageSolve::coupled) return real_ok_;
+  if (!real_ok_ || !complex_blocks) return real_ok_;
   for (int k = 1; k < blocks; ++k)
     if (!cplx_[k].factor()) return false;
   return true;
@@ -199,11 +219,31 @@ bool StageSolver<S>::factor_blocks(const System& sys, const BlockShifts<S>& sh) 
 template <int S>
 bool StageSolver<S>::newton(const System& sys, const BlockShifts<S>& sh, const StepStart& st, RunStats& stats) {
   const int N = N_;
+  const bool has_D = sys.has_D;  // the same at every stage time of a segment
+  // Stage residuals R_s = rhs_s - M_s A_s - h D_s a_sj A_j - h^2 K_s (a^2)_sj A_j.
+  auto residual = [&] {
+    for (int s = 0; s < S; ++s)
+      subtract_products(stage_M_[s], &stage_acc_[s * N], stage_K_[s], &stage_dq_[s * N],
+                        has_D ? &stage_D_[s] : nullptr, &stage_dv_[s * N], &stage_rhs_[s * N], &residual_[s * N]);
+  };
+  auto solve_blocks = [&] {
+    cplx* wk[blocks - 1];
+    for (int k = 1; k < blocks; ++k) wk[k - 1] = w_cplx_[k].data();
+    solve_together(real_, w_real_.data(), &cplx_[1], wk, blocks - 1);
+    if (corrected_) correct(sh);
+  };
+  return sweeps(sh, st, stats, residual, solve_blocks);
+}
+
+template <int S>
+template <class Residual, class SolveBlocks>
+bool StageSolver<S>::sweeps(const BlockShifts<S>& sh, const StepStart& st, RunStats& stats, Residual&& residual,
+                            SolveBlocks&& solve_blocks) {
+  const int N = N_;
   const SolverDef& sv = m_.solver;
   constexpr double uround = 1e-16;
   constexpr int nit = 7;
   const double fnewt = std::max(10.0 * uround / sv.rtol, std::min(0.03, std::sqrt(sv.rtol)));
-  const bool has_D = sys.has_D;  // the same at every stage time of a segment
   const double h = st.h;
   initial_guess(st);
   // The last step's contraction predicts this one's only under the same
@@ -213,7 +253,6 @@ bool StageSolver<S>::newton(const System& sys, const BlockShifts<S>& sh, const S
   double dynold = 0.0, theta = 0.0;
   for (int it = 0; it < nit; ++it) {
     ++stats.newton_iters;
-    // Stage residuals R_s = rhs_s - M_s A_s - h D_s a_sj A_j - h^2 K_s (a^2)_sj A_j.
     for (int s = 0; s < S; ++s)
       for (int i = 0; i < N; ++i) {
         double dq, dv;
@@ -222,19 +261,14 @@ bool StageSolver<S>::newton(const System& sys, const BlockShifts<S>& sh, const S
         stage_dq_[s * N + i] = h * h * dq;
         stage_dv_[s * N + i] = h * dv;
       }
-    for (int s = 0; s < S; ++s)
-      subtract_products(stage_M_[s], &stage_acc_[s * N], stage_K_[s], &stage_dq_[s * N],
-                        has_D ? &stage_D_[s] : nullptr, &stage_dv_[s * N], &stage_rhs_[s * N], &residual_[s * N]);
+    residual();
     // dA = V blockdiag(lambda-blocks)^-1 V^-1 R.
     for (int i = 0; i < N; ++i) {
       cplx wc[blocks];
       tb_.to_blocks(&residual_[i], N, w_real_[i], wc);
       for (int k = 1; k < blocks; ++k) w_cplx_[k][i] = wc[k];
     }
-    cplx* wk[blocks - 1];
-    for (int k = 1; k < blocks; ++k) wk[k - 1] = w_cplx_[k].data();
-    solve_together(real_, w_real_.data(), &cplx_[1], wk, blocks - 1);
-    if (corrected_) correct(sh);
+    solve_blocks();
     const double dyno = newton_update(sh, st);
     if (!std::isfinite(dyno)) return false;
     if (it > 0) {

@@ -94,9 +94,9 @@ struct Drift {
   double E0 = 0, H0 = 0;
   double swing = 0;                 // largest |theta2(t) - theta2(0)|: the motion is not trivial [rad]
 };
-Drift free_drift(double rtol, double w0 = 0.02) {
+Drift free_drift(double rtol, double w0 = 0.02, const std::string& method = "dopri5") {
   const Model m = test::model_of(free_floating_case(), {setting("solver.rtol", rtol), setting("solver.atol", rtol * 1e-3),
-                                                        setting("initial.tip_deflection", w0)});
+                                                        setting("initial.tip_deflection", w0), "solver.method=" + method});
   Drift d;
   bool first = true;
   const RunResult r = simulate(m, m.output_interval, [&](const Sample& s) {
@@ -262,13 +262,13 @@ TEST_CASE("force-driven joints: bad definitions fail at load with the key's path
         }) == "joints.theta2.pd.reference.profile");
   CHECK(error_of([](json& j) { j["joints"]["theta1"]["constant"] = "x"; }) == "joints.theta1.constant");
   CHECK(error_of([](json& j) { j["joints"]["theta1"]["speed"] = 1.0; }) == "joints.theta1.speed");
-  CHECK(error_of([](json& j) { j["solver"]["method"] = "radau9"; }) == "solver.method");
+  CHECK(error_of([](json& j) { j["solver"]["method"] = "cvode_bdf"; }) == "solver.method");
   CHECK(error_of([](json& j) { j["joints"]["slide"] = {{"profile", "force"}, {"start", 2.0}, {"constant", 0.0}}; }) ==
         "joints.slide.profile");
-  // Without solver.method a force-driven case gets generalized-alpha.
+  // Without solver.method a force-driven case gets radau9, as any other.
   json j = free_floating_case();
   j.erase("solver");
-  CHECK(test::model_of(j).solver.method == Method::generalized_alpha);
+  CHECK(test::model_of(j).solver.method == Method::radau9);
 }
 
 TEST_CASE("every case in cases/coupled loads and runs its first 0.3 s cleanly, its free joints reporting their laws") {
@@ -291,26 +291,42 @@ TEST_CASE("every case in cases/coupled loads and runs its first 0.3 s cleanly, i
   CHECK(n == 4);
 }
 
-TEST_CASE("generalized-alpha on the coupled equations: second order against dopri5 at a tight tolerance (PD-driven theta2, end mass)") {
+namespace {
+
+// theta2 PD-driven through the swing's cycloid, end mass: the integrators'
+// common test case, and its reference by dopri5 at rtol 1e-10 (explicit: no
+// Newton, no iteration matrix; computed once).
+json pd_swing_case() {
   json j = swing_case();
   j["joints"]["theta2"] = {{"profile", "torque"}, {"start", 0.0},
                            {"pd", {{"kp", 2e4}, {"kd", 2e3},
                                    {"reference", {{"profile", "cycloidal"}, {"start", 0.0}, {"delta", 0.5}, {"time", 1.5}}}}}};
-  const Motion ref = record(test::model_of(j), 0.01);  // dopri5, rtol 1e-10
+  return j;
+}
+const Motion& pd_swing_reference() {
+  static const Motion ref = record(test::model_of(pd_swing_case()), 0.01);
+  return ref;
+}
+// The largest tip error against the reference, of its peak, of a run with `overrides`.
+double pd_swing_error(const std::vector<std::string>& overrides, RunStats* stats) {
+  const Motion& ref = pd_swing_reference();
+  const Model m = test::model_of(pd_swing_case(), overrides);
+  Motion r;
+  const RunResult res = simulate(m, 0.01, [&](const Sample& s) { r.tip.push_back(s.tip_deflection); });
+  INFO(res.failure);
+  REQUIRE(res.ok);
+  *stats = res.stats;
+  REQUIRE(r.tip.size() == ref.tip.size());
+  double e = 0, peak = 0;
+  for (size_t i = 0; i < r.tip.size(); ++i) e = std::max(e, std::abs(r.tip[i] - ref.tip[i])), peak = std::max(peak, std::abs(ref.tip[i]));
+  return e / peak;
+}
+
+}  // namespace
+
+TEST_CASE("generalized-alpha on the coupled equations: second order against dopri5 at a tight tolerance (PD-driven theta2, end mass)") {
   auto error_at = [&](double dt, RunStats* stats) {
-    const Model m = test::model_of(j, {"solver.method=generalized_alpha", setting("solver.dt", dt), "solver.rho_inf=1"});
-    Motion r;
-    const RunResult res = simulate(m, 0.01, [&](const Sample& s) {
-      r.theta2.push_back(s.kin->theta2.q);
-      r.tip.push_back(s.tip_deflection);
-    });
-    INFO(res.failure);
-    REQUIRE(res.ok);
-    *stats = res.stats;
-    REQUIRE(r.tip.size() == ref.tip.size());
-    double e = 0, peak = 0;
-    for (size_t i = 0; i < r.tip.size(); ++i) e = std::max(e, std::abs(r.tip[i] - ref.tip[i])), peak = std::max(peak, std::abs(ref.tip[i]));
-    return e / peak;
+    return pd_swing_error({"solver.method=generalized_alpha", setting("solver.dt", dt), "solver.rho_inf=1"}, stats);
   };
   RunStats sa, sb;
   const double a = error_at(2e-3, &sa), b = error_at(1e-3, &sb);
@@ -321,4 +337,32 @@ TEST_CASE("generalized-alpha on the coupled equations: second order against dopr
   CHECK(sweeps < 6);
   MESSAGE("generalized-alpha coupled: tip error " << a << " / " << b << " of peak at dt 2 / 1 ms, " << sweeps
                                                   << " sweeps per step");
+}
+
+TEST_CASE("radau9 and radau5 on the coupled equations (Newton on the stage equations, bordered blocks): against dopri5 at a tight tolerance, closer with the tolerance") {
+  for (const std::string method : {"radau9", "radau5"}) {
+    auto error_at = [&](double rtol, RunStats* stats) {
+      return pd_swing_error({"solver.method=" + method, setting("solver.rtol", rtol),
+                             setting("solver.atol", rtol * 1e-2)}, stats);
+    };
+    RunStats sa, sb;
+    const double a = error_at(1e-5, &sa), b = error_at(1e-8, &sb);
+    const double sweeps = double(sb.newton_iters) / sb.steps, rejected = double(sb.rejected) / sb.steps;
+    INFO(method << ": tip error / peak " << a << " (rtol 1e-5), " << b << " (1e-8); sweeps per step " << sweeps
+                << ", rejected per step " << rejected);
+    // Measured: radau9 3.6e-7 / 4.4e-10, radau5 2.0e-6 / 2.6e-9; 1.9-2.2 sweeps per step.
+    CHECK(b < a / 100);
+    CHECK(b < 1e-8);
+    CHECK(sweeps < 4);
+    CHECK(rejected < 0.2);
+    MESSAGE(method << " coupled: tip error " << a << " / " << b << " of peak at rtol 1e-5 / 1e-8, " << sweeps
+                   << " sweeps and " << rejected << " rejections per step");
+  }
+  // Free motion: the energy drift falls with the tolerance. Measured: 6.2e-10
+  // and 7.8e-12 of E at rtol 1e-6 and 1e-9.
+  const Drift a = free_drift(1e-6, 0.02, "radau9"), b = free_drift(1e-9, 0.02, "radau9");
+  INFO("radau9 free motion: energy drift " << a.energy / a.E0 << " / " << b.energy / a.E0 << " of E");
+  CHECK(b.energy < a.energy / 30);
+  CHECK(b.energy < 1e-10 * a.E0);
+  MESSAGE("radau9 free motion: energy drift " << a.energy / a.E0 << " / " << b.energy / a.E0 << " of E (rtol 1e-6 / 1e-9)");
 }
