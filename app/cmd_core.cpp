@@ -120,9 +120,13 @@ int info(const std::string& path, const std::vector<std::string>& sets) {
                   std::abs(c.tip[top] / c.tip.sum()));
     }
   }
-  std::printf("\nnode crossings (%zu; exit + release length and quasi-static limit):", m.mesh_events.size());
-  for (double t : m.mesh_events) std::printf(" %.6g", t);
-  std::printf(" s\n");
+  if (m.drives[2].free) {
+    std::printf("\nnode crossings: found during the run (the slide is force-driven)\n");
+  } else {
+    std::printf("\nnode crossings (%zu; exit + release length and quasi-static limit):", m.mesh_events.size());
+    for (double t : m.mesh_events) std::printf(" %.6g", t);
+    std::printf(" s\n");
+  }
   if (!m.profile_breaks.empty()) {
     std::printf("motion starts/stops (segments end there too):");
     for (double t : m.profile_breaks) std::printf(" %.6g", t);

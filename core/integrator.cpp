@@ -116,6 +116,12 @@ void Integrator::accept_step(double t_new, double h, const double* q, const doub
 
 std::string check_state(const Model& m, const State& s) {
   if (!s.p.allFinite() || !s.pd.allFinite()) return "NaN or Inf in the joint state";
+  if (m.drives[2].free && !(s.p[2] > 0.0 && s.p[2] < m.beam.length)) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "the force-driven slide left the beam's range: free length %.6g m outside (0, %.6g) m",
+                  s.p[2], m.beam.length);
+    return buf;
+  }
   const double limit = m.beam.length;  // far outside small-deflection theory
   for (int i = 0; i < s.q.size(); ++i) {
     if (!std::isfinite(s.q[i]) || !std::isfinite(s.qd[i])) {

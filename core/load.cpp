@@ -173,8 +173,6 @@ Profile read_profile(Reader r);
 // A free joint: {"profile": "torque" | "force", "start", "rate" (default 0),
 // and one of "constant": F, "table": [[t, F], ...] or "pd": {"kp", "kd", "reference": PROFILE}}.
 Profile read_free(Reader r, const std::string& kind, JointDrive& d) {
-  if (kind == "force")  // its mesh events would have to be found during the run (issue 14)
-    throw LoadError(r.path("profile"), "a force-driven slide is not supported yet");
   d.free = true;
   Profile p;
   p.kind = ProfileKind::constant_rate;  // the initial condition only
@@ -253,6 +251,7 @@ Profile read_profile(Reader r) {
 // of each monotone piece bound it.
 void check_slide(const CaseDef& m, const std::string& path) {
   std::vector<double> ts = {0.0, m.duration};
+  if (m.drives[2].free) ts = {0.0};  // a force-driven slide's range is checked as it runs (check_state)
   if (m.slide.kind == ProfileKind::cycloidal)
     for (double t : {m.slide.begin, m.slide.begin + m.slide.time})
       if (t > 0.0 && t < m.duration) ts.push_back(t);

@@ -29,6 +29,7 @@ MeshStatus mesh_status(const Model& m, double L, double L_dot) {
 }
 
 std::vector<double> mesh_event_times(const Model& m) {
+  if (m.drives[2].free) return {};  // the slide's motion is a state: simulate() finds them as it goes
   // Slide profiles are monotone, but sample anyway so any future profile works.
   std::vector<double> events;
   const double T = m.duration;

@@ -27,9 +27,16 @@ inline void update_free_length(const Model& m, MeshStatus& s, double L) {
   if (s.transition >= 0) s.transition_free = node_past_exit(m, s.first_active, L);
 }
 
+// Same nodes free and frozen, same transition element, both quasi-static or
+// not: the status differs only by its transition_free.
+inline bool same_nodes(const MeshStatus& a, const MeshStatus& b) {
+  return a.first_active == b.first_active && a.transition == b.transition && a.quasi_static == b.quasi_static;
+}
+
 // Times in (0, T) at which some node crosses x1 = L_h + release_length or
 // x1 = L_h + quasi_static_length (inward) or L_h + quasi_static_deploy_length
-// (outward), sorted, from the slide profile (bisection to round-off).
+// (outward), sorted, from the slide profile (bisection to round-off). None
+// for a force-driven slide: simulate() locates them during the run.
 std::vector<double> mesh_event_times(const Model& m);
 
 }  // namespace slidelink

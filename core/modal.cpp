@@ -29,6 +29,7 @@ std::optional<LtiSolution> lti_solution(const Model& m, std::string* why) {
   // Time invariance from the profiles: every coefficient of the equations is
   // a function of the joint values and rates (core/kinematics.hpp), constant
   // only when nothing moves.
+  if (m.free_joints) return refuse(why, "a joint is force-driven (its motion is part of the solution)");
   if (!is_static(m.slide)) return refuse(why, "the free length changes (slide profile is not static)");
   if (!is_static(m.theta1) || !is_static(m.theta2))
     return refuse(why, "the arm moves (theta1 or theta2 is not static)");

@@ -84,6 +84,22 @@ class SampleAccelerations {
   bool ready_ = false;
 };
 
+// A force-driven slide's mesh event inside the step [a, b] of integ, whose
+// end has a status other than `old`: the first time its dense output of
+// (L, L') gives another status, by bisection to round-off. Returns a time
+// on the new side (q, qd: scratch).
+double locate_mesh_event(const Model& m, Integrator& integ, double a, double b, const MeshStatus& old,
+                         Eigen::VectorXd& q, Eigen::VectorXd& qd) {
+  for (int it = 0; it < 200; ++it) {
+    const double c = 0.5 * (a + b);
+    if (c <= a || c >= b || b - a <= 1e-14 * std::max(1.0, b)) break;
+    integ.interpolate(c, q, qd);
+    if (same_nodes(mesh_status(m, integ.interpolated_p()[2], integ.interpolated_pd()[2]), old)) a = c;
+    else b = c;
+  }
+  return b;
+}
+
 std::string at_time(const std::string& cause, double t) {
   char buf[64];
   std::snprintf(buf, sizeof buf, " at t = %.9g s", t);
@@ -169,16 +185,26 @@ RunResult simulate(const Model& m, double interval, const Observer& observe, Int
   buckling.update(m, 0.0);
   const auto& ev = m.segment_ends;
   const size_t n_seg = ev.size() + 1;
-  for (size_t g = 0; g < n_seg; ++g) {
-    const double t_a = g == 0 ? 0.0 : ev[g - 1];
-    const double t_b = g + 1 < n_seg ? ev[g] : T;
-    freeze_entered(s, segment_status(m, t_a, t_b));
-    s.t = t_a;
+  // A force-driven slide's mesh events are not known in advance: a step
+  // that ends with another node status is cut back to the event
+  // (locate_mesh_event) and a segment starts there (docs/coupled-dynamics.md section 7).
+  const bool free_slide = m.drives[2].free;
+  if (free_slide) res.slide_events.reserve(RunResult::kMaxEventTimes);
+  auto start_segment = [&](double t_b) {
     StepOutcome o = integ.begin_segment(s, t_b);
     if (observe) acc.begin_segment(s.mesh);
     ++res.stats.segments;
+    return o;
+  };
+  for (size_t g = 0; g < n_seg; ++g) {
+    const double t_a = g == 0 ? 0.0 : ev[g - 1];
+    const double t_b = g + 1 < n_seg ? ev[g] : T;
+    freeze_entered(s, free_slide ? mesh_status(m, s.p[2], s.pd[2]) : segment_status(m, t_a, t_b));
+    s.t = t_a;
+    StepOutcome o = start_segment(t_b);
     // The step loop: each step is profiles -> assemble -> solve -> integrate.
     while (o.ok && s.t < t_b) {
+      const double t_prev = s.t;
       o = integ.step(s);
       if (!o.ok) break;
       if (m.free_joints)  // the joints' accelerations of the step's last evaluation (dopri5: its end)
@@ -187,15 +213,26 @@ RunResult simulate(const Model& m, double interval, const Observer& observe, Int
         buckling.update(m, s.t);
       const std::string bad = check_state(m, s);
       if (!bad.empty()) o = {false, bad};
+      double t_until = s.t;  // this step's samples end here
+      const bool event = o.ok && free_slide && !same_nodes(mesh_status(m, s.p[2], s.pd[2]), s.mesh);
+      if (event) t_until = locate_mesh_event(m, integ, t_prev, s.t, s.mesh, qs, vs);
       // Samples inside the step come from dense output.
       while (o.ok && next < n_samples) {
         const double ts = std::min(T, next * interval);
-        if (ts > s.t * (1.0 + 1e-14) + 1e-14) break;
+        if (ts > t_until * (1.0 + 1e-14) + 1e-14) break;
         if (observe) {
-          integ.interpolate(std::min(ts, s.t), qs, vs);
+          integ.interpolate(std::min(ts, t_until), qs, vs);
           emit(ts, qs, vs, integ.interpolated_p(), integ.interpolated_pd());
         }
         ++next;
+      }
+      if (event) {  // the run goes on from the event, in the new status
+        integ.interpolate(t_until, s.q, s.qd);
+        s.p = integ.interpolated_p(), s.pd = integ.interpolated_pd();
+        s.t = t_until;
+        if (res.slide_events.size() < RunResult::kMaxEventTimes) res.slide_events.push_back(t_until);
+        freeze_entered(s, mesh_status(m, s.p[2], s.pd[2]));
+        o = start_segment(t_b);
       }
     }
     if (!o.ok) {

@@ -3,6 +3,7 @@
 
 #include <functional>
 #include <string>
+#include <vector>
 
 #include <cmath>
 
@@ -52,6 +53,10 @@ struct RunResult {
   double buckling_ratio = 0;  // worst axial compression / buckling load over the run
   double buckling_t = 0;      // when it was worst [s]
   RunStats stats;
+  // A force-driven slide's mesh events as located during the run, the first
+  // kMaxEventTimes of them (capacity reserved before the step loop) [s].
+  static constexpr std::size_t kMaxEventTimes = 64;
+  std::vector<double> slide_events;
 };
 
 // The worst axial compression of a run so far, to tell a beam that buckles

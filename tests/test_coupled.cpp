@@ -50,7 +50,8 @@ double angular_momentum(const Model& m, const Sample& smp) {
   auto point = [&](double s, double delta, double delta_dot, double u, double ud, double mass) {
     const double x1 = k.S + s;
     const Eigen::Vector2d r = k.o + (x1 - delta) * k.e1 + u * k.e2;
-    const Eigen::Vector2d v = k.o_dot - delta_dot * k.e1 + ((x1 - delta) * w + ud) * k.e2 - u * w * k.e1;
+    // Material points slide with the beam: x1' = S' = L'.
+    const Eigen::Vector2d v = k.o_dot + (k.L.qd - delta_dot) * k.e1 + ((x1 - delta) * w + ud) * k.e2 - u * w * k.e1;
     return mass * cross(r, v);
   };
   // Panels end on the exit and on every node so the integrand is smooth
@@ -70,7 +71,13 @@ double angular_momentum(const Model& m, const Sample& smp) {
       for (int c = 0; c < 3; ++c) {
         const double s = s0 + 0.5 * c * h;
         const ShapePoint sp = shape_at(m, q, s, L), sv = shape_at(m, qd, s, L);
-        f[c] = 0.5 * sp.slope * sp.slope, d[c] = sp.slope * sv.slope, u[c] = sp.w, ud[c] = sv.w;
+        // A material point's deflection on the free segment depends on L as
+        // well (its shape functions span the free length): u' = N q' + du/dL L'.
+        const double eps = 1e-6;
+        const ShapePoint up = shape_at(m, q, s, L + eps), um = shape_at(m, q, s, L - eps);
+        const double w_L = (up.w - um.w) / (2 * eps), slope_L = (up.slope - um.slope) / (2 * eps);
+        const double w_rate = sv.w + w_L * k.L.qd, slope_rate = sv.slope + slope_L * k.L.qd;
+        f[c] = 0.5 * sp.slope * sp.slope, d[c] = sp.slope * slope_rate, u[c] = sp.w, ud[c] = w_rate;
       }
       // delta at the midpoint (trapezoid over the half panel, O(h^2) on a second-order quantity) and the end.
       const double dm = delta + 0.25 * h * (f[0] + f[1]), dmd = delta_dot + 0.25 * h * (d[0] + d[1]);
@@ -263,7 +270,7 @@ TEST_CASE("force-driven joints: bad definitions fail at load with the key's path
   CHECK(error_of([](json& j) { j["joints"]["theta1"]["constant"] = "x"; }) == "joints.theta1.constant");
   CHECK(error_of([](json& j) { j["joints"]["theta1"]["speed"] = 1.0; }) == "joints.theta1.speed");
   CHECK(error_of([](json& j) { j["solver"]["method"] = "cvode_bdf"; }) == "solver.method");
-  CHECK(error_of([](json& j) { j["joints"]["slide"] = {{"profile", "force"}, {"start", 2.0}, {"constant", 0.0}}; }) ==
+  CHECK(error_of([](json& j) { j["joints"]["slide"] = {{"profile", "torque"}, {"start", 2.0}, {"constant", 0.0}}; }) ==
         "joints.slide.profile");
   // Without solver.method a force-driven case gets radau9, as any other.
   json j = free_floating_case();
@@ -365,4 +372,149 @@ TEST_CASE("radau9 and radau5 on the coupled equations (Newton on the stage equat
   CHECK(b.energy < a.energy / 30);
   CHECK(b.energy < 1e-10 * a.E0);
   MESSAGE("radau9 free motion: energy drift " << a.energy / a.E0 << " / " << b.energy / a.E0 << " of E (rtol 1e-6 / 1e-9)");
+}
+
+namespace {
+
+// theta2 swings through the swing's cycloid while the slide deploys 1.8 ->
+// 2.8 m through a cycloid of its own: node 1 is released on the way.
+json deploy_swing_case() {
+  json j = swing_case();
+  j["joints"]["slide"] = {{"profile", "cycloidal"}, {"start", 1.8}, {"delta", 1.0}, {"time", 1.5}};
+  j["solver"] = {{"method", "radau9"}, {"rtol", 1e-10}, {"atol", 1e-13}};
+  return j;
+}
+
+struct SlideReplay {
+  double theta2 = 0, L = 0, tip = 0, peak = 0;  // largest errors [rad, m, m], peak tip deflection [m]
+  double event = 0;                             // largest difference of the located mesh events from the prescribed run's [s]
+  int segments = 0, expected_segments = 0;      // the forward run's, and table rows + the prescribed run's mesh events + 1
+};
+// The torque on theta2 and the force on the slide a prescribed run needs,
+// recorded every dt and played back as tables on both joints, now free:
+// the slide's mesh events are found during the forward run. Its events
+// are compared with the prescribed run's, which mesh_event_times finds
+// from the profile before the run (bisection on L(t), no dense output).
+SlideReplay replay_slide(double dt) {
+  const Model prescribed = test::model_of(deploy_swing_case());
+  REQUIRE(prescribed.mesh_events.size() == 4);
+  json torque = json::array(), force = json::array();
+  REQUIRE(simulate(prescribed, dt, [&](const Sample& s) {
+            torque.push_back({s.t, s.joints.torque2});
+            force.push_back({s.t, s.joints.slide_force});
+          }).ok);
+  json j = deploy_swing_case();
+  j["joints"]["theta2"] = {{"profile", "torque"}, {"start", 0.0}, {"rate", 0.0}, {"table", torque}};
+  j["joints"]["slide"] = {{"profile", "force"}, {"start", 1.8}, {"rate", 0.0}, {"table", force}};
+  const Model driven = test::model_of(j);
+  CHECK(driven.mesh_events.empty());
+  struct Rec {
+    std::vector<double> theta2, L, tip;
+  } ref, fwd;
+  auto rec = [](Rec& r) {
+    return [&r](const Sample& s) {
+      r.theta2.push_back(s.kin->theta2.q);
+      r.L.push_back(s.kin->L.q);
+      r.tip.push_back(s.tip_deflection);
+    };
+  };
+  REQUIRE(simulate(prescribed, 0.01, rec(ref)).ok);
+  const RunResult res = simulate(driven, 0.01, rec(fwd));
+  INFO(res.failure);
+  REQUIRE(res.ok);
+  REQUIRE(fwd.tip.size() == ref.tip.size());
+  SlideReplay e;
+  for (size_t i = 0; i < ref.tip.size(); ++i) {
+    e.theta2 = std::max(e.theta2, std::abs(fwd.theta2[i] - ref.theta2[i]));
+    e.L = std::max(e.L, std::abs(fwd.L[i] - ref.L[i]));
+    e.tip = std::max(e.tip, std::abs(fwd.tip[i] - ref.tip[i]));
+    e.peak = std::max(e.peak, std::abs(ref.tip[i]));
+  }
+  REQUIRE(res.slide_events.size() == prescribed.mesh_events.size());
+  for (size_t i = 0; i < res.slide_events.size(); ++i)
+    e.event = std::max(e.event, std::abs(res.slide_events[i] - prescribed.mesh_events[i]));
+  e.segments = res.stats.segments;
+  e.expected_segments = static_cast<int>(driven.segment_ends.size() + prescribed.mesh_events.size()) + 1;
+  return e;
+}
+
+}  // namespace
+
+TEST_CASE("a force-driven slide: the recorded torque and slide force played back give the motion back, its mesh events found during the run where the prescribed run has them") {
+  const SlideReplay a = replay_slide(0.02), b = replay_slide(0.005);
+  INFO("theta2 error " << a.theta2 << " / " << b.theta2 << " rad, L error " << a.L << " / " << b.L << " m, tip error "
+                       << a.tip / a.peak << " / " << b.tip / a.peak << " of peak, events " << a.event << " / " << b.event
+                       << " s off (tables at 0.02 / 0.005 s); segments " << b.segments << " (expected "
+                       << b.expected_segments << ")");
+  CHECK(b.segments == b.expected_segments);  // as many events as the prescribed run's, none twice
+  // The slide's own motion: the table's linear interpolation, second order (16x here).
+  CHECK(b.L < a.L / 8);
+  CHECK(b.L < 2e-4);
+  // Each event where the prescribed run has it, to the timing the slide's error allows.
+  CHECK(b.event < a.event / 8);
+  CHECK(b.event < 1e-4);
+  // The beam: a node is released at rest into a free segment of a fraction
+  // of a millimetre, whose stiff mode (EI/eps^3) then rings in the forces a
+  // prescribed motion needs; no table at these spacings carries that, and
+  // it is sensitive to when the release happens, so the tip and theta2
+  // errors stop shrinking past it. Bounded here; without node crossings the
+  // same replay converges at second order (the test above).
+  CHECK(b.tip < 5e-3 * b.peak);
+  CHECK(b.theta2 < 1e-3);
+  MESSAGE("inverse-forward with a free slide: L error " << a.L << " / " << b.L << " m, events " << a.event << " / "
+                                                        << b.event << " s off, theta2 " << a.theta2 << " / " << b.theta2
+                                                        << " rad, tip " << a.tip / a.peak << " / " << b.tip / a.peak
+                                                        << " of peak (tables at 0.02 / 0.005 s)");
+}
+
+TEST_CASE("free motion with every joint free, the slide too: energy and angular momentum stay constant while no node crosses") {
+  auto drift = [](double rtol, double w0 = 0.02) {
+    json j = free_floating_case();
+    j["initial"]["tip_deflection"] = w0;
+    j["joints"]["slide"] = {{"profile", "force"}, {"start", 2.4}, {"rate", -0.05}, {"constant", 0.0}};
+    j["duration"] = 1.0;
+    const Model m = test::model_of(j, {setting("solver.rtol", rtol), setting("solver.atol", rtol * 1e-3), "solver.method=radau9"});
+    Drift d;
+    double L_min = 1e9, L_max = 0;
+    bool first = true;
+    const RunResult r = simulate(m, m.output_interval, [&](const Sample& s) {
+      const double H = angular_momentum(m, s);
+      if (first) d.E0 = s.energy, d.H0 = H, first = false;
+      d.energy = std::max(d.energy, std::abs(s.energy - d.E0));
+      d.momentum = std::max(d.momentum, std::abs(H - d.H0));
+      L_min = std::min(L_min, s.kin->L.q), L_max = std::max(L_max, s.kin->L.q);
+      CHECK(std::abs(s.joints.slide_force) < 1e-12);
+    });
+    REQUIRE(r.ok);
+    CHECK(r.stats.segments == 1);
+    CHECK(L_max - L_min > 0.02);  // the slide does move
+    return d;
+  };
+  const Drift a = drift(1e-6), b = drift(1e-9), c = drift(1e-9, 0.01), d = drift(1e-9, 0.005), z = drift(1e-9, 0.0);
+  INFO("energy " << a.E0 << " J: drift " << a.energy << " / " << b.energy << " (rtol 1e-6 / 1e-9); momentum " << a.H0
+                 << ": drift " << b.momentum << " / " << c.momentum << " / " << d.momentum << " / " << z.momentum
+                 << " at w0 = 0.02 / 0.01 / 0.005 / 0 m");
+  CHECK(b.energy < a.energy / 30);
+  CHECK(b.energy < 1e-10 * a.E0);
+  // Third order in the deflection, as with the slide held (measured 2.1e-6,
+  // 2.6e-7, 3.3e-8 of H: ratios 7.9). The momentum here takes the free
+  // segment's shape functions moving with L into the material velocity
+  // (du/dL L'); without that term it falls only as w0 (first order).
+  CHECK(b.momentum / c.momentum > 6);
+  CHECK(c.momentum / d.momentum > 6);
+  CHECK(d.momentum < 1e-7 * std::abs(a.H0));
+  CHECK(z.momentum < 1e-10 * std::abs(a.H0));
+  MESSAGE("free slide, free motion: energy drift " << a.energy / a.E0 << " / " << b.energy / a.E0
+                                                   << " of E (rtol 1e-6 / 1e-9), momentum " << b.momentum / std::abs(a.H0)
+                                                   << " / " << c.momentum / std::abs(a.H0) << " / "
+                                                   << d.momentum / std::abs(a.H0) << " of H (w0 = 0.02 / 0.01 / 0.005 m)");
+}
+
+TEST_CASE("a force-driven slide pulled out of the hub stops the run cleanly, with its time and cause") {
+  json j = free_floating_case();
+  j["joints"]["slide"] = {{"profile", "force"}, {"start", 3.0}, {"rate", 0.0}, {"constant", 200.0}};
+  const RunResult r = simulate(test::model_of(j, {"solver.method=radau9"}), 0.01, nullptr);
+  CHECK_FALSE(r.ok);
+  CHECK(r.failure.find("slide left the beam's range") != std::string::npos);
+  CHECK(r.t_end < j["duration"].get<double>());
 }

@@ -143,8 +143,8 @@ TEST_CASE("the step loop does not allocate") {
       CHECK(s.t > 0.0);
     }
   // The coupled solve too (free joints): the PD-tracked and the played-back tables.
-  for (std::string c : {"config2_pd_endmass", "config2_played_back_endmass", "torque_step_theta2"})
-  for (std::string method : {"generalized_alpha", "dopri5"}) {
+  for (std::string c : {"config2_pd_endmass", "config2_played_back_endmass", "torque_step_theta2", "free_floating"})
+  for (std::string method : {"generalized_alpha", "dopri5", "radau9", "radau5"}) {
     const Model m = load_case(test::repo_path("cases/coupled/" + c + ".json"), {"solver.method=" + method});
     State s = initial_state(m);
     auto integ = make_integrator(m);

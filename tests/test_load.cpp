@@ -78,7 +78,12 @@ TEST_CASE("every contract error names the offending key") {
   CHECK(error_path([](json& j) { j["joints"]["slide"]["rate"] = 0.5; }) == "joints.slide");   // 3.8 m at t = 4
   CHECK(error_path([](json& j) { j["joints"]["slide"]["rate"] = -0.5; }) == "joints.slide");  // -0.2 m
   CHECK(error_path([](json& j) { j["joints"]["slide"]["start"] = 0.0; }) == "joints.slide");
-  CHECK(error_path([](json& j) { j["joints"]["slide"] = {{"profile", "force"}}; }) == "joints.slide.profile");
+  CHECK(error_path([](json& j) { j["joints"]["slide"] = {{"profile", "force"}}; }) == "joints.slide.start");
+  CHECK(error_path([](json& j) { j["joints"]["slide"] = {{"profile", "torque"}, {"start", 2.0}, {"constant", 0.0}}; }) ==
+        "joints.slide.profile");
+  // A force-driven slide: only its start is checked at load, its range as it runs.
+  CHECK(error_path([](json& j) { j["joints"]["slide"] = {{"profile", "force"}, {"start", 1.8}, {"rate", 5.0}, {"constant", 0.0}}; }) == "");
+  CHECK(error_path([](json& j) { j["joints"]["slide"] = {{"profile", "force"}, {"start", 3.7}, {"constant", 0.0}}; }) == "joints.slide");
   CHECK(error_path([](json& j) { j["solver"] = {{"rho_inf", 1.5}}; }) == "solver.rho_inf");
   CHECK(error_path([](json& j) { (void)j; }) == "");
 }
