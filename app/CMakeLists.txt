@@ -1,6 +1,7 @@
 find_package(CLI11 REQUIRED)
 add_executable(slidelink main.cpp cli.cpp cmd_core.cpp)
 target_sources(slidelink PRIVATE cmd_converge.cpp)  # converge, estimate (issue 4)
+target_sources(slidelink PRIVATE progress.cpp)  # the progress line (issue 16); the module has its own copy
 target_include_directories(slidelink PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(slidelink PRIVATE slidelink_core CLI11::CLI11)
 # libstdc++ and libgcc linked in: loading and relocating libstdc++.so was about
@@ -16,6 +17,8 @@ if(SLIDELINK_RENDER)
   target_compile_definitions(slidelink PRIVATE SLIDELINK_HAVE_RENDER)
   target_link_libraries(slidelink PRIVATE ${CMAKE_DL_LIBS})
   add_library(slidelink_draw MODULE cmd_render.cpp)
+  target_sources(slidelink_draw PRIVATE progress.cpp cmd_figures.cpp)  # the progress line, figures (issue 16)
+  target_compile_definitions(slidelink_draw PRIVATE SLIDELINK_CASES_DIR="${PROJECT_SOURCE_DIR}/cases")
   target_include_directories(slidelink_draw PRIVATE ${PROJECT_SOURCE_DIR})
   # Self-contained: its own copy of the core it calls, and the shared libstdc++
   # the render stack needs; the executable exports nothing and shares no

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "app/commands.hpp"
+#include "app/progress.hpp"
 #include "core/atomic_file.hpp"
 #include "core/convergence.hpp"
 #include "core/load.hpp"
@@ -27,8 +28,14 @@ struct ConvergeArgs {
   std::vector<std::string> sets;
   std::vector<int> elements{4, 8, 16, 32, 64};
   bool as_is = false;
+  bool quiet = false;  // no progress line
   std::string reference = "finest";  // or "spectral"
 };
+
+// The spectral reference's expected cost in units of one FE element-level
+// (mesh_study weighs level n by n): 40 modes at rtol 1e-9 cost about what
+// the levels n = 4..64 together cost on the paper cases (docs/spectral.md).
+constexpr double kReferenceWeight = 1.0;
 
 // The spectral reference for `converge --reference spectral`, unless the user
 // sets beam.modes or solver.*: 40 modes at rtol 1e-9 are within ~1e-6 of peak
@@ -144,15 +151,35 @@ int converge(const ConvergeArgs& a) {
     s.push_back("beam.elements=" + std::to_string(n));
     return load_case(a.case_path, s);
   };
+  // Progress: the reference (when there is one), then the levels, weighted by cost.
+  double levels_weight = 0.0;
+  for (int n : a.elements) levels_weight += n;
+  const double ref_weight = spectral ? kReferenceWeight * levels_weight : 0.0;
+  const int runs = static_cast<int>(a.elements.size()) + (spectral ? 1 : 0);
+  Progress bar("converge", "runs", runs, a.quiet);
   TipTrace ref;
+  const std::string ref_name = "spectral reference";
   if (spectral) {
-    ref = tip_trace(*ref_model, first->output_interval);
+    ref = tip_trace(*ref_model, first->output_interval, [&](double t) {
+      const double f = t / ref_model->duration;
+      bar.update(f, f * ref_weight / (ref_weight + levels_weight), ref_name);
+    });
     if (!ref.result.ok) {
+      bar.finish();
       std::fprintf(stderr, "%s: spectral reference: %s (no CSV written)\n", cmd, ref.result.failure.c_str());
       return numerical_failure;
     }
   }
-  const MeshStudy st = mesh_study(model_at, a.elements, first->output_interval, spectral ? &ref : nullptr);
+  const double before = spectral ? 1.0 : 0.0;
+  std::vector<std::string> level_names;  // made once: the progress call comes at every sample
+  for (int n : a.elements) level_names.push_back("n = " + std::to_string(n));
+  const MeshStudy st = mesh_study(model_at, a.elements, first->output_interval, spectral ? &ref : nullptr,
+                                  [&](double done, int, double work) {
+                                    const std::size_t k = std::min(static_cast<std::size_t>(done), a.elements.size() - 1);
+                                    bar.update(before + done, (ref_weight + work * levels_weight) / (ref_weight + levels_weight),
+                                               level_names[k]);
+                                  });
+  bar.finish();
   if (!st.ok) {
     std::fprintf(stderr, "%s: %s (no CSV written)\n", cmd, st.failure.c_str());
     return numerical_failure;
@@ -191,12 +218,14 @@ int converge(const ConvergeArgs& a) {
   return write_csv(a.csv, csv, cmd) ? ok : io_error;
 }
 
-int estimate(const std::string& path, const std::vector<std::string>& sets) {
+int estimate(const std::string& path, const std::vector<std::string>& sets, bool quiet) {
   int code = ok;
   const std::optional<Model> loaded = load("slidelink estimate", path, sets, code);
   if (!loaded) return code;
   const Model& m = *loaded;
-  const ErrorEstimate e = estimate_errors(m);
+  Progress bar("estimate", "runs", m.solver.method == Method::generalized_alpha ? 5 : 4, quiet);
+  const ErrorEstimate e = estimate_errors(m, [&](double done, int, double work) { bar.update(done, work); });
+  bar.finish();
   std::printf("%s (%s, %s, n=%d)\n%s", m.name.c_str(), to_string(m.formulation), to_string(m.solver.method),
               m.beam.elements, describe(e).c_str());
   return e.ok ? ok : numerical_failure;
@@ -217,6 +246,7 @@ void register_converge_commands(CLI::App& app, int& exit_code) {
   c->add_option("--reference", a->reference,
                 "finest (default: errors against the finest level) or spectral (against the independent spectral "
                 "reference, 40 modes unless --set beam.modes; consistent formulation)");
+  c->add_flag("-q,--quiet", a->quiet, "no progress line on stderr");
   c->callback([a, &exit_code] { exit_code = converge(*a); });
 
   auto e = std::make_shared<ConvergeArgs>();
@@ -225,7 +255,8 @@ void register_converge_commands(CLI::App& app, int& exit_code) {
                   "rtol/100, and at 2n, 4n)");
   s->add_option("case", e->case_path, "case file (JSON)")->required();
   s->add_option("--set", e->sets, "override a scalar key")->take_all();
-  s->callback([e, &exit_code] { exit_code = estimate(e->case_path, e->sets); });
+  s->add_flag("-q,--quiet", e->quiet, "no progress line on stderr");
+  s->callback([e, &exit_code] { exit_code = estimate(e->case_path, e->sets, e->quiet); });
 }
 
 }  // namespace slidelink::app

@@ -90,6 +90,18 @@ void register_render_commands(CLI::App& app, int& exit_code) {
   pc->callback([p, pc, &exit_code] { auto* f = entry<int(const PlotArgs*, const std::vector<std::string>*)>("slidelink plot", "slidelink_draw_plot");
     const std::vector<std::string> extras = pc->remaining();
     exit_code = f ? f(p.get(), &extras) : io_error; });
+
+  auto g = std::make_shared<FiguresArgs>();
+  CLI::App* gc = app.add_subcommand(
+      "figures", "the paper's figures 2-14 regenerated from cases/ (PNG, CSV) with an offline index.html");
+  gc->add_option("--out", g->out, "output folder")->capture_default_str();
+  gc->add_option("--only", g->only, "only these figures: --only 4,7,12");
+  gc->add_option("--cases", g->cases, "folder of the case files (default: ./cases, else the source tree's)");
+  gc->add_option("--jobs", g->jobs, "simulation threads (default: one per core)");
+  gc->add_option("--modes", g->modes, "modes of the spectral reference")->capture_default_str();
+  gc->add_flag("-q,--quiet", g->quiet, "no progress or summary on stderr");
+  gc->callback([g, &exit_code] { auto* f = entry<int(const FiguresArgs*)>("slidelink figures", "slidelink_draw_figures");
+    exit_code = f ? f(g.get()) : io_error; });
 }
 
 }  // namespace slidelink::app

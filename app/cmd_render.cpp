@@ -14,6 +14,7 @@
 
 #include "app/commands.hpp"
 #include "app/draw_args.hpp"
+#include "app/progress.hpp"
 #include "core/atomic_file.hpp"
 #include "core/load.hpp"
 #include "core/simulate.hpp"
@@ -94,8 +95,10 @@ int cmd_render(const RenderArgs& a) {
     opt.scene.magnify = a.magnify;
     opt.scene.overlay = !a.no_overlay;
     opt.scene.trace = !a.no_trace;
-    opt.progress = !a.quiet && ::isatty(STDERR_FILENO);
+    Progress bar("render", "frames", static_cast<double>(run.frames.size()), a.quiet);
+    opt.on_frame = [&](long done, long) { bar.update(static_cast<double>(done)); };
     const AnimationStats st = render_animation(run, opt, sink);
+    bar.finish();
     if (!a.quiet)
       std::fprintf(stderr, "%s: %ld frames %dx%d @ %d fps, deflection x%g -> %s%s%s  (%.2f ms/frame)\n",
                    m.name.c_str(), st.frames, w, h, a.fps, st.magnify, a.mp4.c_str(),
@@ -258,6 +261,8 @@ int entry(F&& f) {
 
 }  // namespace
 
+int cmd_figures(const FiguresArgs& a);  // app/cmd_figures.cpp
+
 // The module's entry points, looked up by name from app/cmd_draw.cpp.
 extern "C" int slidelink_draw_render(const RenderArgs* a) {
   return entry([&] { return cmd_render(*a); });
@@ -267,6 +272,10 @@ extern "C" int slidelink_draw_sheet(const SheetArgs* a) {
 }
 extern "C" int slidelink_draw_plot(const PlotArgs* a, const std::vector<std::string>* extras) {
   return entry([&] { return cmd_plot(*a, *extras); });
+}
+
+extern "C" int slidelink_draw_figures(const FiguresArgs* a) {
+  return entry([&] { return cmd_figures(*a); });
 }
 
 }  // namespace slidelink::app

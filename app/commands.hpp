@@ -31,7 +31,7 @@ inline std::optional<Model> load(const char* cmd, const std::string& path, const
 int run_cli(int argc, char** argv);
 
 void register_core_commands(CLI::App& app, int& exit_code);    // run, info
-void register_render_commands(CLI::App& app, int& exit_code);  // render, plot, contact-sheet
+void register_render_commands(CLI::App& app, int& exit_code);  // render, plot, contact-sheet, figures
 void register_converge_commands(CLI::App& app, int& exit_code);  // converge, estimate; + cvode_* integrators when built
 
 }  // namespace slidelink::app

@@ -28,4 +28,11 @@ struct PlotArgs {
   std::string y = "tip_deflection";  // the quantity against time: one of the CSV's sample columns
 };
 
+struct FiguresArgs {
+  std::string out = "out/figures", only, cases;  // cases: the case folder (default ./cases, else the source tree's)
+  int jobs = 0;     // simulation threads; 0: one per core
+  int modes = 16;   // the spectral reference's modes
+  bool quiet = false;
+};
+
 }  // namespace slidelink::app

@@ -93,7 +93,7 @@ double TipTrace::peak() const {
 
 namespace {
 template <class Run>
-TipTrace trace_with(const Model& m, double interval, Run run) {
+TipTrace trace_with(const Model& m, double interval, Run run, const std::function<void(double)>* at = nullptr) {
   TipTrace tr;
   const size_t n = static_cast<size_t>(std::floor(m.duration / interval + 1e-9)) + 1;
   tr.t.reserve(n);
@@ -102,14 +102,46 @@ TipTrace trace_with(const Model& m, double interval, Run run) {
   tr.result = run([&](const Sample& s) {
     tr.t.push_back(s.t);
     tr.tip.push_back(s.tip_deflection);
+    if (at) (*at)(s.t);
   });
   tr.cpu_ms = cpu_ms() - t0;
   return tr;
 }
+
+// A study's runs in order, each weighted by its expected cost: turns a run's
+// simulated time into the study's progress.
+class StudyTicker {
+ public:
+  StudyTicker(const StudyProgress& p, std::vector<double> weights) : p_(p), w_(std::move(weights)) {
+    for (double w : w_) total_ += w;
+  }
+  TipTrace run(const Model& m, double interval) {
+    if (!p_) return tip_trace(m, interval);
+    const std::size_t k = std::min(next_, w_.size() - 1);
+    const std::function<void(double)> at = [&](double t) {
+      const double f = m.duration > 0 ? std::clamp(t / m.duration, 0.0, 1.0) : 1.0;
+      p_(static_cast<double>(k) + f, static_cast<int>(w_.size()), (done_ + w_[k] * f) / total_);
+    };
+    TipTrace tr = tip_trace(m, interval, at);
+    done_ += w_[k];
+    ++next_;
+    return tr;
+  }
+
+ private:
+  const StudyProgress& p_;
+  std::vector<double> w_;
+  double total_ = 0.0, done_ = 0.0;
+  std::size_t next_ = 0;
+};
 }  // namespace
 
 TipTrace tip_trace(const Model& m, double interval) {
   return trace_with(m, interval, [&](const Observer& o) { return simulate(m, interval, o); });
+}
+
+TipTrace tip_trace(const Model& m, double interval, const std::function<void(double t)>& at_sample) {
+  return trace_with(m, interval, [&](const Observer& o) { return simulate(m, interval, o); }, &at_sample);
 }
 
 TipTrace tip_trace(const Model& m, double interval, Integrator& integ) {
@@ -119,15 +151,16 @@ TipTrace tip_trace(const Model& m, double interval, Integrator& integ) {
 Model with_elements(const Model& m, int n) { return vary(m, {"beam.elements=" + std::to_string(n)}); }
 
 MeshStudy mesh_study(const std::function<Model(int)>& model_at, const std::vector<int>& elements,
-                     double interval, const TipTrace* reference) {
+                     double interval, const TipTrace* reference, const StudyProgress& progress) {
   MeshStudy st;
   for (size_t k = 0; k < elements.size(); ++k)
     if (k > 0 && elements[k] <= elements[k - 1])
       throw std::invalid_argument("mesh_study: element counts must increase");
+  StudyTicker ticker(progress, std::vector<double>(elements.begin(), elements.end()));
   for (int n : elements) {
     MeshLevel lv;
     lv.elements = n;
-    lv.trace = tip_trace(model_at(n), interval);
+    lv.trace = ticker.run(model_at(n), interval);
     if (!lv.trace.result.ok) {
       st.ok = false;
       st.failure = "n = " + std::to_string(n) + ": " + lv.trace.result.failure;
@@ -180,10 +213,13 @@ MeshStudy mesh_study(const std::function<Model(int)>& model_at, const std::vecto
   return st;
 }
 
-ErrorEstimate estimate_errors(const Model& m) {
+ErrorEstimate estimate_errors(const Model& m, const StudyProgress& progress) {
   ErrorEstimate e;
   const double dt_out = m.output_interval;
-  const TipTrace run = tip_trace(m, dt_out);
+  // Expected costs: the run, dt/2 and dt/4 (or one run at rtol/100), 2n and 4n.
+  StudyTicker ticker(progress, is_adaptive(m.solver.method) ? std::vector<double>{1, 3, 2, 4}
+                                                             : std::vector<double>{1, 2, 4, 2, 4});
+  const TipTrace run = ticker.run(m, dt_out);
   e.run_cpu_ms = run.cpu_ms;
   if (!run.result.ok) {
     e.ok = false;
@@ -192,7 +228,7 @@ ErrorEstimate estimate_errors(const Model& m) {
   }
   e.peak = run.peak();
   auto extra = [&](const Model& v, const char* what, TipTrace& out) {
-    out = tip_trace(v, dt_out);
+    out = ticker.run(v, dt_out);
     e.estimate_cpu_ms += out.cpu_ms;
     if (!out.result.ok) {
       e.ok = false;

@@ -64,10 +64,18 @@ struct TipTrace {
 };
 // Runs m (its own integrator, or `integ`) and records the tip at t = k * interval.
 TipTrace tip_trace(const Model& m, double interval);
+// The same, calling `at_sample(t)` at every sample (progress of a long run).
+TipTrace tip_trace(const Model& m, double interval, const std::function<void(double t)>& at_sample);
 TipTrace tip_trace(const Model& m, double interval, Integrator& integ);
 
 // The model with n elements (reloaded: core/load.hpp vary()).
 Model with_elements(const Model& m, int n);
+
+// Progress of a study of several runs, for a progress line (app/progress.hpp):
+// `runs_done` of `runs` (the current run counted by its simulated time), and
+// `work` in [0, 1], the fraction of the study's expected cost done (runs
+// weighted by their expected cost). Called at every output sample.
+using StudyProgress = std::function<void(double runs_done, int runs, double work)>;
 
 // Mesh-refinement study: traces at increasing n, errors against the finest.
 struct MeshLevel {
@@ -104,8 +112,9 @@ struct MeshStudy {
 // at the same sample times (the spectral reference): each level's true error
 // and order are measured against it, which a study of the mesh against
 // itself cannot do (it may converge to a wrong answer).
+// `progress` weights level n by n (generalized-alpha at a fixed dt: cost linear in n).
 MeshStudy mesh_study(const std::function<Model(int)>& model_at, const std::vector<int>& elements,
-                     double interval, const TipTrace* reference = nullptr);
+                     double interval, const TipTrace* reference = nullptr, const StudyProgress& progress = {});
 
 // Error estimate of one run, for `slidelink run --error-estimate`.
 //  time: the run repeated with the time error reduced --
@@ -131,7 +140,7 @@ struct ErrorEstimate {
   double run_cpu_ms = 0.0;        // the run itself [ms]
   double estimate_cpu_ms = 0.0;   // all extra runs [ms]
 };
-ErrorEstimate estimate_errors(const Model& m);
+ErrorEstimate estimate_errors(const Model& m, const StudyProgress& progress = {});
 // One-paragraph human-readable report of an estimate (stderr of `run`).
 std::string describe(const ErrorEstimate& e);
 

@@ -13,7 +13,8 @@ pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavcodec libavformat libavuti
 
 add_library(slidelink_render STATIC
   image.cpp canvas.cpp png_io.cpp png_sequence.cpp mp4_sink.cpp yuv.cpp
-  run_record.cpp scene.cpp animation.cpp plot.cpp contact_sheet.cpp)
+  run_record.cpp scene.cpp animation.cpp plot.cpp contact_sheet.cpp
+  figure_scene.cpp)  # the mechanism pictures of `slidelink figures` (issue 16)
 target_include_directories(slidelink_render PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(slidelink_render PRIVATE
   SLIDELINK_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")

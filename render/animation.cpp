@@ -2,7 +2,6 @@
 
 #include <chrono>
 #include <condition_variable>
-#include <cstdio>
 #include <deque>
 #include <exception>
 #include <mutex>
@@ -89,7 +88,6 @@ AnimationStats render_animation(const RunRecord& run, const AnimationOptions& op
 
   const long n = static_cast<long>(scene.frames());
   double render_ms = 0.0;
-  auto last_report = Clock::now();
   std::exception_ptr render_error;
   try {
     for (long k = 0; k < n; ++k) {
@@ -99,14 +97,7 @@ AnimationStats render_animation(const RunRecord& run, const AnimationOptions& op
       scene.draw(canvas, static_cast<std::size_t>(k), *img);
       render_ms += ms_since(t0);
       q.push_full(img);
-      if (opt.progress && (ms_since(last_report) > 250.0 || k + 1 == n)) {
-        last_report = Clock::now();
-        const double el = ms_since(t_start) / 1e3;
-        const double fps = (k + 1) / std::max(el, 1e-9);
-        std::fprintf(stderr, "\rrender: frame %ld/%ld  %.1f fps  ETA %.1f s   ", k + 1, n, fps,
-                     (n - k - 1) / std::max(fps, 1e-9));
-        std::fflush(stderr);
-      }
+      if (opt.on_frame) opt.on_frame(k + 1, n);
     }
   } catch (...) {
     render_error = std::current_exception();
@@ -114,7 +105,6 @@ AnimationStats render_animation(const RunRecord& run, const AnimationOptions& op
   }
   q.close();
   writer.join();
-  if (opt.progress) std::fputc('\n', stderr);
   if (render_error) std::rethrow_exception(render_error);
   if (writer_error) std::rethrow_exception(writer_error);
   sink.finish();

@@ -2,6 +2,8 @@
 // Frames of a recorded run -> a FrameSink. Rendering (GL, this thread) and
 // writing (encoder, a second thread) overlap through a small queue.
 
+#include <functional>
+
 #include "render/frame_sink.hpp"
 #include "render/run_record.hpp"
 #include "render/scene.hpp"
@@ -12,7 +14,9 @@ struct AnimationOptions {
   int width = 1280, height = 720;  // [px]
   int fps = 30;
   SceneOptions scene;
-  bool progress = false;  // frames done, fps, ETA on stderr
+  // Called after each frame with (frames drawn, frames in all): the caller's
+  // progress line (app/progress.hpp). Empty: nothing.
+  std::function<void(long done, long total)> on_frame;
 };
 
 struct AnimationStats {

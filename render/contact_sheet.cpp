@@ -16,7 +16,15 @@ std::vector<std::size_t> contact_sheet_frames(std::size_t available, int tiles) 
 
 Image render_contact_sheet(const RunRecord& run, const ContactSheetOptions& opt) {
   if (opt.frames <= 0 || opt.columns <= 0) throw RenderError("contact sheet: frames and columns must be positive");
-  const auto idx = contact_sheet_frames(run.frames.size(), opt.frames);
+  std::vector<std::size_t> idx;
+  if (opt.times.empty()) {
+    idx = contact_sheet_frames(run.frames.size(), opt.frames);
+  } else if (!run.frames.empty()) {
+    for (double t : opt.times) {
+      const double k = std::round((t - run.frames.front().t) / std::max(run.interval, 1e-300));
+      idx.push_back(static_cast<std::size_t>(std::clamp(k, 0.0, static_cast<double>(run.frames.size() - 1))));
+    }
+  }
   if (idx.empty()) throw RenderError("contact sheet: the run has no frames");
   const int cols = std::min<int>(opt.columns, static_cast<int>(idx.size()));
   const int rows = (static_cast<int>(idx.size()) + cols - 1) / cols;
@@ -29,6 +37,7 @@ Image render_contact_sheet(const RunRecord& run, const ContactSheetOptions& opt)
   so.magnify = opt.magnify;
   so.overlay = false;
   so.tile_label = true;
+  so.tile_status = opt.status;
   Canvas canvas(opt.tile_width, opt.tile_height, font_px_for(opt.tile_height) * 1.4f);
   const SceneRenderer scene(run, opt.tile_width, opt.tile_height, so);
   Image tile;

@@ -13,6 +13,8 @@ struct ContactSheetOptions {
   int tile_width = 400, tile_height = 225;  // [px]
   double magnify = 0.0;            // 0 = automatic (same for every tile)
   int gap = 4;                     // [px] between tiles
+  std::vector<double> times;       // tiles at these times (the nearest frames) instead of evenly spaced [s]
+  bool status = false;             // tile labels give the free length and the transition element too
 };
 
 // Frame indices (into run.frames) the sheet shows, evenly spaced.

@@ -38,6 +38,9 @@ std::string tick_label(double v, double step) {
 }  // namespace
 
 Rgba series_colour(std::size_t i) { return kSeries[i % (sizeof kSeries / sizeof kSeries[0])]; }
+Rgba plot_colour(const PlotSeries& s, std::size_t i) { return s.colour.a ? s.colour : series_colour(i); }
+float plot_line_width(const PlotSeries& s, float fs) { return s.width > 0 ? s.width : std::max(1.5f, 0.12f * fs); }
+float plot_font_px(int height) { return std::clamp(static_cast<float>(height) * 0.027f, 10.0f, 24.0f); }
 
 std::vector<double> decade_ticks(double lo, double hi, int target) {
   std::vector<double> t;
@@ -173,9 +176,9 @@ void draw_curves(ImDrawList* dl, const PlotAxes& ax, const std::vector<PlotSerie
       pts.emplace_back(ax.px(s.x[j]), ax.py(s.y[j]));
     }
     if (pts.size() >= 2)
-      dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), col(series_colour(i)), 0, std::max(1.5f, 0.12f * fs));
+      dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), col(plot_colour(s, i)), 0, plot_line_width(s, fs));
     if (opt.markers)
-      for (const ImVec2& p : pts) dl->AddCircleFilled(p, std::max(2.5f, 0.22f * fs), col(series_colour(i)));
+      for (const ImVec2& p : pts) dl->AddCircleFilled(p, std::max(2.5f, 0.22f * fs), col(plot_colour(s, i)));
   }
   dl->PopClipRect();
 }
@@ -226,19 +229,21 @@ void draw_titles(ImDrawList* dl, const PlotAxes& ax, const PlotOptions& opt, ImF
   }
 }
 
-// Legend, top right inside the axes.
-void draw_legend(ImDrawList* dl, const PlotAxes& ax, const std::vector<PlotSeries>& series, ImFont* font, float fs) {
+// Legend, top right inside the axes; its box goes into ax.
+void draw_legend(ImDrawList* dl, PlotAxes& ax, const std::vector<PlotSeries>& series, ImFont* font, float fs) {
   float lw = 0;
   for (const auto& s : series) lw = std::max(lw, font->CalcTextSizeA(fs, 1e9f, 0, s.label.c_str()).x);
   const float line = 2.0f * fs, pad = 0.5f * fs, row = 1.3f * fs;
   const ImVec2 p1(ax.right - 0.6f * fs, ax.top + 0.6f * fs);
   const ImVec2 p0(p1.x - (lw + line + 3 * pad), p1.y);
   const ImVec2 p2(p1.x, p1.y + row * static_cast<float>(series.size()) + pad);
+  ax.legend_left = p0.x, ax.legend_top = p0.y, ax.legend_right = p2.x, ax.legend_bottom = p2.y;
   dl->AddRectFilled(p0, p2, IM_COL32(255, 255, 255, 230));
   dl->AddRect(p0, p2, IM_COL32(160, 160, 160, 255));
   for (std::size_t i = 0; i < series.size(); ++i) {
     const float y = p0.y + pad + row * (static_cast<float>(i) + 0.5f) - 0.1f * fs;
-    dl->AddLine(ImVec2(p0.x + pad, y), ImVec2(p0.x + pad + line, y), col(series_colour(i)), std::max(1.5f, 0.12f * fs));
+    dl->AddLine(ImVec2(p0.x + pad, y), ImVec2(p0.x + pad + line, y), col(plot_colour(series[i], i)),
+                std::min(plot_line_width(series[i], fs), 0.5f * fs));
     dl->AddText(font, fs, ImVec2(p0.x + 2 * pad + line, y - 0.55f * fs), kInk, series[i].label.c_str());
   }
 }
@@ -246,13 +251,19 @@ void draw_legend(ImDrawList* dl, const PlotAxes& ax, const std::vector<PlotSerie
 }  // namespace
 
 PlotAxes render_plot(const std::vector<PlotSeries>& series, const PlotOptions& opt, Image& out) {
+  Canvas canvas(opt.width, opt.height, plot_font_px(opt.height));
+  return render_plot(series, opt, canvas, out);
+}
+
+PlotAxes render_plot(const std::vector<PlotSeries>& series, const PlotOptions& opt, Canvas& canvas, Image& out) {
   if (series.empty()) throw RenderError("plot: no series");
+  if (canvas.width() != opt.width || canvas.height() != opt.height)
+    throw RenderError("plot: the canvas is not the plot's size");
   const Range r = data_range(series, opt);
-  const float fs = std::clamp(static_cast<float>(opt.height) * 0.027f, 10.0f, 24.0f);
-  Canvas canvas(opt.width, opt.height, fs);
+  const float fs = canvas.font_px();
   ImDrawList* dl = canvas.begin(Rgba{255, 255, 255, 255});
   const Ticks t = ticks_for(r, opt);
-  const PlotAxes ax = layout(r, t, opt, canvas.body_font(), fs);
+  PlotAxes ax = layout(r, t, opt, canvas.body_font(), fs);
   draw_grid(dl, ax, t, opt);
   draw_curves(dl, ax, series, opt, fs);
   draw_ticks(dl, ax, t, canvas.body_font(), fs);

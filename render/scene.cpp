@@ -148,6 +148,22 @@ void SceneRenderer::draw_beam(ImDrawList* dl, const FrameState& f) const {
   }
 }
 
+// Frame g as a faint outline: arm, hub sleeve, beam, tip.
+void SceneRenderer::draw_ghost(ImDrawList* dl, std::size_t g) const {
+  const Model& m = run_.model;
+  const FrameState& f = run_.frames.at(g);
+  const int alpha = 120;
+  if (show_shoulder_)
+    dl->AddLine(iv(to_pixel(Eigen::Vector2d::Zero())), iv(to_pixel(f.kin.o)), col(palette::arm, alpha), 3.2f * beam_w_);
+  dl->AddLine(iv(to_pixel(f.kin.o)), iv(to_pixel(f.kin.o + m.hub.length * f.kin.e1)), col(palette::hub, alpha),
+              3.2f * beam_w_);
+  const int segs = 8 * m.beam.elements;
+  std::vector<ImVec2> pts;
+  for (int j = 0; j <= segs; ++j) pts.push_back(iv(beam_pixel(g, m.beam.length * j / segs)));
+  dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), col(palette::free_a, alpha), 0, beam_w_);
+  if (m.beam.end_mass > 0.0) dl->AddCircleFilled(pts.back(), 2.4f * beam_w_, col(palette::end_mass, alpha), 28);
+}
+
 void SceneRenderer::draw(Canvas& canvas, std::size_t k, Image& out) const {
   const Model& m = run_.model;
   const FrameState& f = run_.frames.at(k);
@@ -159,8 +175,10 @@ void SceneRenderer::draw(Canvas& canvas, std::size_t k, Image& out) const {
   if (opt_.trace && k > 0) {
     std::vector<ImVec2> tr(k + 1);
     for (std::size_t j = 0; j <= k; ++j) tr[j] = ImVec2(tip_px_[j].x(), tip_px_[j].y());
-    dl->AddPolyline(tr.data(), static_cast<int>(tr.size()), col(palette::trace, 110), 0, std::max(1.0f, 0.35f * w));
+    dl->AddPolyline(tr.data(), static_cast<int>(tr.size()), col(palette::trace, palette::trace_alpha), 0, std::max(1.0f, 0.35f * w));
   }
+  for (std::size_t g : opt_.ghosts)
+    if (g != k) draw_ghost(dl, g);
   const ImVec2 ground = iv(to_pixel(Eigen::Vector2d::Zero()));
   const ImVec2 elbow = iv(to_pixel(f.kin.o));
   if (show_shoulder_) dl->AddLine(ground, elbow, col(palette::arm), 3.2f * w);
@@ -196,13 +214,21 @@ void SceneRenderer::draw(Canvas& canvas, std::size_t k, Image& out) const {
     dl->AddCircleFilled(ImVec2(tp.x(), tp.y()), 2.4f * w, col(palette::end_mass), 28);
   }
 
+  if (opt_.annotate) opt_.annotate(dl, *this, k);
   if (opt_.overlay) {
     draw_overlay(canvas, k);
   } else {
     // The magnification stays on screen even without the panel.
     ImFont* font = canvas.body_font();
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "t = %.3f s", f.t);
+    char buf[160];
+    const int len = std::snprintf(buf, sizeof buf, "t = %.3f s", f.t);
+    if (opt_.tile_status) {
+      if (f.mesh.transition >= 0)
+        std::snprintf(buf + len, sizeof buf - len, "   L = %.3f m   transition element %d (%.3f m free)", f.kin.L.q,
+                      f.mesh.transition + 1, f.mesh.transition_free);
+      else
+        std::snprintf(buf + len, sizeof buf - len, "   L = %.3f m   no transition element", f.kin.L.q);
+    }
     const float fs = canvas.font_px();
     if (opt_.tile_label) dl->AddText(font, fs, ImVec2(0.5f * fs, 0.4f * fs), IM_COL32(230, 230, 230, 255), buf);
     const ImVec2 sz = font->CalcTextSizeA(fs, 1e9f, 0.0f, mag_text_.c_str());

@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -27,15 +28,22 @@ inline constexpr Rgba node_free{242, 242, 242, 255};
 inline constexpr Rgba node_frozen{160, 166, 176, 255};
 inline constexpr Rgba end_mass{229, 72, 77, 255};
 inline constexpr Rgba trace{79, 209, 197, 255};
+inline constexpr int trace_alpha = 110;  // the tip path is drawn at this opacity
 inline constexpr Rgba hub{200, 204, 212, 255};
 inline constexpr Rgba arm{74, 82, 98, 255};
 }  // namespace palette
+
+class SceneRenderer;
 
 struct SceneOptions {
   double magnify = 0.0;  // deflection magnification; 0 = automatic
   bool overlay = true;   // ImGui panel (text, legend, strip chart)
   bool trace = true;     // faint path of the tip
   bool tile_label = false;  // small "t = ..." label (contact-sheet tiles)
+  bool tile_status = false; // ... followed by the free length and the transition element
+  std::vector<std::size_t> ghosts;  // frames drawn faint under the current one (start and end positions)
+  // Called once the scene is drawn, before the overlay (labels of a figure).
+  std::function<void(ImDrawList*, const SceneRenderer&, std::size_t k)> annotate;
 };
 
 // Body font size that suits a frame height. [px]
@@ -60,6 +68,7 @@ class SceneRenderer {
 
  private:
   void draw_beam(ImDrawList* dl, const FrameState& f) const;
+  void draw_ghost(ImDrawList* dl, std::size_t g) const;
   void draw_overlay(Canvas& canvas, std::size_t k) const;
   void panel_status(Canvas& canvas, std::size_t k) const;
   void panel_legend(std::size_t k) const;

@@ -30,3 +30,19 @@ endif()
 # (they pass while running nothing): keep ';' out of test case names.
 add_test(NAME doctest_names_have_no_semicolon
          COMMAND sh -c "! $<TARGET_FILE:core_tests> --list-test-cases | grep -q ';'")
+
+# The progress line on a pseudo-terminal, and not on a pipe (issue 16).
+if(SLIDELINK_RENDER AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt)
+  add_executable(pty_run pty_run.cpp)
+  target_link_libraries(pty_run PRIVATE util)
+  add_test(NAME progress_tty
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/progress_tty.sh $<TARGET_FILE:slidelink> $<TARGET_FILE:pty_run> ${PROJECT_SOURCE_DIR}/cases)
+  set_tests_properties(progress_tty PROPERTIES
+    ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/render/lsan.supp:print_suppressions=0")
+endif()
+
+# The progress line's text: done / total, rate, time left (app/progress.cpp).
+add_executable(app_tests test_progress.cpp ${PROJECT_SOURCE_DIR}/app/progress.cpp)
+target_link_libraries(app_tests PRIVATE doctest::doctest)
+target_include_directories(app_tests PRIVATE ${PROJECT_SOURCE_DIR})
+doctest_discover_tests(app_tests)
