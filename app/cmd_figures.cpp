@@ -101,9 +101,10 @@ constexpr FigureDef kFigures[] = {
 
 // The runs behind the curves. The paper's curve is its formulation on its
 // mesh (n = 4); the reference is the spectral Galerkin model, which shares no
-// code with the FE model: 16 modes at the default rtol are within 3.3e-5 of
-// peak (RMS) of 40 modes at rtol 1e-9 on fig04, 400x below the smallest
-// difference the figures show (docs/figures.md), at a tenth of the cost.
+// code with the FE model: 16 modes at the default rtol are within 1.0e-5 to
+// 2.5e-5 of peak (RMS) of 40 modes at rtol 1e-9 on figs. 4, 5, 7, 8, over 100x
+// below the smallest difference the figures show (docs/figures.md), at a
+// twentieth of the cost.
 const std::vector<std::string> kPaper = {"formulation=paper", "beam.elements=4"};
 const std::vector<std::string> kConsistent = {"formulation=consistent", "beam.elements=4"};
 std::vector<std::string> reference_sets(int modes) {
@@ -363,6 +364,7 @@ int cmd_figures(const FiguresArgs& a) {
   std::atomic<int> finished{0};
   bar.update(0);
   std::string failure;
+  double wait_s = 0.0, draw_s = 0.0;  // this thread: waiting for runs, drawing and writing
   try {
     Runner runner(queue, threads, bar, finished);
     Canvas plot_canvas(kPlotW, kPlotH, plot_font_px(kPlotH));
@@ -370,8 +372,11 @@ int cmd_figures(const FiguresArgs& a) {
     for (Figure& f : figures) {
       const FigureDef& d = *f.def;
       const std::string png = f.id + ".png";
+      const auto w0 = std::chrono::steady_clock::now();
       for (const Series& s : f.series) runner.wait(*s.job);
       if (f.picture) runner.wait(*f.picture);
+      const auto w1 = std::chrono::steady_clock::now();
+      wait_s += std::chrono::duration<double>(w1 - w0).count();
       for (const Series& s : f.series)
         if (!s.job->ok && failure.empty()) failure = s.case_name + (": " + s.job->failure);
       if (f.picture && !f.picture->ok && failure.empty()) failure = f.picture->case_name + ": " + f.picture->failure;
@@ -488,6 +493,7 @@ int cmd_figures(const FiguresArgs& a) {
                       fs::copy_options::overwrite_existing);
       }
       mf["note"] = f.note;
+      draw_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - w1).count();
       bar.update(++finished);
     }
   } catch (const RenderError& e) {
@@ -514,6 +520,8 @@ int cmd_figures(const FiguresArgs& a) {
   manifest["threads"] = threads;
   manifest["runs"] = jobs.size();
   manifest["runs_cpu_s"] = 1e-3 * cpu_ms;
+  manifest["draw_s"] = draw_s;  // drawing and writing the figures (this thread)
+  manifest["wait_s"] = wait_s;  // this thread waiting for runs
   manifest["reference_modes"] = a.modes;
   for (Figure& f : figures) manifest["figures"].push_back(f.manifest);
   write_file_atomic((fs::path(a.out) / "figures.json").string(), manifest.dump(1) + "\n");

@@ -1,5 +1,5 @@
 # Benchmarks are programs, not tests: build with the project, run by hand
-# (see README "Benchmarks").
+# (see docs/performance.md).
 add_executable(bench_cases bench_cases.cpp)
 target_link_libraries(bench_cases PRIVATE slidelink_core)
 if(SLIDELINK_RENDER)
@@ -7,7 +7,7 @@ if(SLIDELINK_RENDER)
 endif()
 add_executable(bench_scaling bench_scaling.cpp)
 target_link_libraries(bench_scaling PRIVATE slidelink_core)
-# Work-precision (issue 4): build/bench/work_precision [CASES...] [--variant L="k=v"] (README "Benchmarks").
+# Work-precision (issue 4): build/bench/work_precision [CASES...] [--variant L="k=v"] (docs/performance.md, "Work-precision").
 add_executable(work_precision work_precision.cpp)
 target_link_libraries(work_precision PRIVATE slidelink_core $<TARGET_NAME_IF_EXISTS:slidelink_sundials>)
 if(TARGET slidelink_sundials)
