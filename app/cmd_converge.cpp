@@ -32,10 +32,11 @@ struct ConvergeArgs {
   std::string reference = "finest";  // or "spectral"
 };
 
-// The spectral reference's expected cost in units of one FE element-level
-// (mesh_study weighs level n by n): 40 modes at rtol 1e-9 cost about what
-// the levels n = 4..64 together cost on the paper cases (docs/spectral.md).
-constexpr double kReferenceWeight = 1.0;
+// The spectral reference's expected cost against the FE levels' together
+// (for the time left): 40 modes at rtol 1e-9 follow the fast modes that a
+// tip-load start excites (fig04: 4.7 s, docs/spectral.md, against 1.8 s
+// for n = 4..64) and are cheap on a start at rest (fig11: 0.41 s against 2.9 s).
+double reference_weight(const Model& m) { return m.initial_tip_deflection != 0.0 ? 2.6 : 0.15; }
 
 // The spectral reference for `converge --reference spectral`, unless the user
 // sets beam.modes or solver.*: 40 modes at rtol 1e-9 are within ~1e-6 of peak
@@ -153,8 +154,8 @@ int converge(const ConvergeArgs& a) {
   };
   // Progress: the reference (when there is one), then the levels, weighted by cost.
   double levels_weight = 0.0;
-  for (int n : a.elements) levels_weight += n;
-  const double ref_weight = spectral ? kReferenceWeight * levels_weight : 0.0;
+  for (int n : a.elements) levels_weight += n + 8.0;  // as mesh_study weighs them
+  const double ref_weight = spectral ? reference_weight(*first) * levels_weight : 0.0;
   const int runs = static_cast<int>(a.elements.size()) + (spectral ? 1 : 0);
   Progress bar("converge", "runs", runs, a.quiet);
   TipTrace ref;

@@ -574,7 +574,7 @@ int cmd_figures(const FiguresArgs& a) {
         rep += " --label \"" + s.label + "\"";
       }
       rep += " --png " + f.id + ".png";
-      h << "<p>Also: <code>" << html_escape(rep) << "</code></p>\n";
+      h << "<p>The same curves by <code>plot</code>: <code>" << html_escape(rep) << "</code></p>\n";
     }
     h << "</section>\n";
   }

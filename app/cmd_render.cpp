@@ -87,7 +87,10 @@ int cmd_render(const RenderArgs& a) {
     TeeSink sink;
     if (!a.mp4.empty()) sink.add(make_mp4_sink(a.mp4, Mp4Options{a.preset, a.crf, 0}));
     if (!a.png_dir.empty()) sink.add(std::make_unique<PngSequenceSink>(a.png_dir));
-    const RunRecord run = record_run(m, 1.0 / a.fps);
+    const double frames = std::floor(m.duration * a.fps + 1e-9) + 1;
+    Progress sim("render (simulating)", "frames", frames, a.quiet);
+    const RunRecord run = record_run(m, 1.0 / a.fps, [&](std::size_t k) { sim.update(static_cast<double>(k)); });
+    sim.finish();
     if (!run.ok)
       return fail(cmd, "numerical failure: " + run.failure + " (no output written)", numerical_failure);
     AnimationOptions opt;

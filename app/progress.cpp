@@ -10,12 +10,14 @@ namespace slidelink::app {
 
 namespace {
 
+// Whole counts as such, a part done to one decimal, rounded down (never ahead of the work).
 std::string count(double v) {
   char b[32];
-  if (std::abs(v - std::round(v)) < 1e-9 || v >= 100)
-    std::snprintf(b, sizeof b, "%.0f", v);
+  const double tenths = std::floor(v * 10.0 + 1e-9) / 10.0;
+  if (std::abs(tenths - std::round(tenths)) < 1e-9 || v >= 100)
+    std::snprintf(b, sizeof b, "%.0f", std::floor(tenths + 1e-9));
   else
-    std::snprintf(b, sizeof b, "%.1f", v);
+    std::snprintf(b, sizeof b, "%.1f", tenths);
   return b;
 }
 

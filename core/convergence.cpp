@@ -156,7 +156,11 @@ MeshStudy mesh_study(const std::function<Model(int)>& model_at, const std::vecto
   for (size_t k = 0; k < elements.size(); ++k)
     if (k > 0 && elements[k] <= elements[k - 1])
       throw std::invalid_argument("mesh_study: element counts must increase");
-  StudyTicker ticker(progress, std::vector<double>(elements.begin(), elements.end()));
+  // Expected cost of level n: about n + 8 (generalized-alpha at a fixed dt has a
+  // per-step overhead worth ~8 elements: fig11 at n = 4..64 took 217, 287, 420, 700, 1268 ms).
+  std::vector<double> weights;
+  for (int n : elements) weights.push_back(n + 8.0);
+  StudyTicker ticker(progress, weights);
   for (int n : elements) {
     MeshLevel lv;
     lv.elements = n;

@@ -112,7 +112,7 @@ struct MeshStudy {
 // at the same sample times (the spectral reference): each level's true error
 // and order are measured against it, which a study of the mesh against
 // itself cannot do (it may converge to a wrong answer).
-// `progress` weights level n by n (generalized-alpha at a fixed dt: cost linear in n).
+// `progress` weights level n by its expected cost, n + 8.
 MeshStudy mesh_study(const std::function<Model(int)>& model_at, const std::vector<int>& elements,
                      double interval, const TipTrace* reference = nullptr, const StudyProgress& progress = {});
 

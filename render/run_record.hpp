@@ -4,6 +4,7 @@
 // bounding box, magnification and tip trace known) without re-running.
 
 #include <Eigen/Core>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,7 @@ struct RunRecord {
 
 // Simulates once with sample_interval = `interval` (never forcing the step
 // size); a failed run comes back with ok == false and the frames so far.
-RunRecord record_run(const Model& m, double interval);
+// `on_frame(frames recorded)` after each frame (a progress line).
+RunRecord record_run(const Model& m, double interval, const std::function<void(std::size_t frames)>& on_frame = {});
 
 }  // namespace slidelink::render

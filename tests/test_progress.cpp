@@ -16,6 +16,9 @@ TEST_CASE("progress line: done / total, rate, time left from the work done") {
   // Runs of unequal cost: the time left follows the work (3/4 done after 6 s: 2 s left), not the count.
   CHECK(Progress::format("converge", "runs", 2.5, 5, 6.0, 0.75, "n = 32") ==
         "converge: 2.5/5 runs  0.42 runs/s  2.0 s left  (n = 32)");
+  // A part done shows to a tenth, rounded down: 0.999 of a run is not yet one.
+  CHECK(Progress::format("converge", "runs", 0.999, 4, 1.0, 0.2, "") ==
+        "converge: 0.9/4 runs  1 runs/s  4.0 s left");
   // Nothing to reckon from yet, and nothing left at the end.
   CHECK(Progress::format("figures", "tasks", 0, 40, 0.0, -1, "") == "figures: 0/40 tasks");
   CHECK(Progress::format("figures", "tasks", 40, 40, 3.0, -1, "") == "figures: 40/40 tasks  13 tasks/s");
