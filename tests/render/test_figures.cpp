@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "helpers.hpp"
+#include "render/plot.hpp"
 #include "render/png_io.hpp"
 #include "render/scene.hpp"
 
