@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
+#include <sys/wait.h>
 
 #include "helpers.hpp"
 #include "render/plot.hpp"
@@ -307,6 +308,27 @@ TEST_SUITE("figures") {
           CHECK(p1 > 1.2 * p0);
         }
       }
+    }
+  }
+
+  TEST_CASE("figures: bad input exits 2 naming it, before anything is written") {
+    TempDir d("figures_bad");
+    struct Bad {
+      const char* args;
+      const char* message;
+    };
+    for (const Bad& b : {Bad{"--only 15", "--only: no figure '15'"}, Bad{"--only 4,x", "--only: no figure 'x'"},
+                         Bad{"--modes 2", "--modes"}, Bad{"--jobs -1", "--jobs"},
+                         Bad{"--cases /nonexistent", "/nonexistent/"}}) {
+      INFO(b.args);
+      const std::filesystem::path out = d.path / "out", err = d.path / "err.txt";
+      const std::string cmd = std::string("'") + SLIDELINK_BINARY + "' figures " + b.args + " --out '" + out.string() +
+                              "' 2>'" + err.string() + "'";
+      const int rc = std::system(cmd.c_str());
+      CHECK(WIFEXITED(rc));
+      CHECK(WEXITSTATUS(rc) == 2);
+      CHECK(slurp(err).find(b.message) != std::string::npos);
+      CHECK_FALSE(std::filesystem::exists(out));
     }
   }
 
