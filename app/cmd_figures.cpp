@@ -197,7 +197,12 @@ class Runner {
   void work() {
     for (std::size_t i; (i = next_.fetch_add(1)) < jobs_.size();) {
       Job& j = *jobs_[i];
-      run(j);
+      try {  // nothing may leave a thread (std::terminate): the failure goes to the figure
+        run(j);
+      } catch (const std::exception& e) {
+        j.ok = false;
+        j.failure = e.what();
+      }
       {
         std::lock_guard lk(mu_);
         j.done = true;
