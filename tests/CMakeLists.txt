@@ -4,6 +4,8 @@ include(${doctest_DIR}/doctest.cmake)
 add_executable(core_tests
   support.cpp test_element.cpp test_kinematics.cpp test_modal_static.cpp test_energy.cpp test_dynamics.cpp test_load.cpp test_stress.cpp alloc_counter.cpp test_convergence.cpp test_modal_reference.cpp test_radau.cpp test_spectral.cpp test_input_sweep.cpp test_assembly_reference.cpp
   test_joint_forces.cpp test_coupled.cpp)
+# The progress line's text (issue 16): app/progress.cpp has no dependency, so it rides along here.
+target_sources(core_tests PRIVATE test_progress.cpp ${PROJECT_SOURCE_DIR}/app/progress.cpp)
 target_link_libraries(core_tests PRIVATE slidelink_core doctest::doctest)
 target_include_directories(core_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(core_tests PRIVATE SLIDELINK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -40,9 +42,3 @@ if(SLIDELINK_RENDER AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt
   set_tests_properties(progress_tty PROPERTIES
     ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/render/lsan.supp:print_suppressions=0")
 endif()
-
-# The progress line's text: done / total, rate, time left (app/progress.cpp).
-add_executable(app_tests test_progress.cpp ${PROJECT_SOURCE_DIR}/app/progress.cpp)
-target_link_libraries(app_tests PRIVATE doctest::doctest)
-target_include_directories(app_tests PRIVATE ${PROJECT_SOURCE_DIR})
-doctest_discover_tests(app_tests)

@@ -1,6 +1,5 @@
 // The progress line's text (app/progress.hpp); whether it is drawn at all is
 // tests/progress_tty.sh's part (a pseudo-terminal against a pipe).
-#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
 #include <unistd.h>
