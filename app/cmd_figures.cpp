@@ -12,7 +12,7 @@
 #include <condition_variable>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
+#include <ctime>
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
