@@ -4,6 +4,8 @@ include(${doctest_DIR}/doctest.cmake)
 add_executable(core_tests
   support.cpp test_element.cpp test_kinematics.cpp test_modal_static.cpp test_energy.cpp test_dynamics.cpp test_load.cpp test_stress.cpp alloc_counter.cpp test_convergence.cpp test_modal_reference.cpp test_radau.cpp test_spectral.cpp test_input_sweep.cpp test_assembly_reference.cpp
   test_joint_forces.cpp test_coupled.cpp)
+# The progress line's text (issue 16): app/progress.cpp has no dependency, so it rides along here.
+target_sources(core_tests PRIVATE test_progress.cpp ${PROJECT_SOURCE_DIR}/app/progress.cpp)
 target_link_libraries(core_tests PRIVATE slidelink_core doctest::doctest)
 target_include_directories(core_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(core_tests PRIVATE SLIDELINK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -30,3 +32,13 @@ endif()
 # (they pass while running nothing): keep ';' out of test case names.
 add_test(NAME doctest_names_have_no_semicolon
          COMMAND sh -c "! $<TARGET_FILE:core_tests> --list-test-cases | grep -q ';'")
+
+# The progress line on a pseudo-terminal, and not on a pipe (issue 16).
+if(SLIDELINK_RENDER AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt)
+  add_executable(pty_run pty_run.cpp)
+  target_link_libraries(pty_run PRIVATE util)
+  add_test(NAME progress_tty
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/progress_tty.sh $<TARGET_FILE:slidelink> $<TARGET_FILE:pty_run> ${PROJECT_SOURCE_DIR}/cases)
+  set_tests_properties(progress_tty PROPERTIES
+    ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/render/lsan.supp:print_suppressions=0")
+endif()
