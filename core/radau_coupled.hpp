@@ -21,7 +21,6 @@ template <int S>
 bool StageSolver<S>::solve_coupled(Dynamics& dyn, const BlockShifts<S>& sh, const StepStart& st, RunStats& stats) {
   const int N = N_ = dyn.size(), Ne = dyn.elastic_size();
   const double h = st.h;
-  corrected_ = false;
   // The iteration matrix at the step end, from the guess's state there.
   initial_guess(st);
   for (int i = 0; i < N; ++i) {
@@ -31,9 +30,19 @@ bool StageSolver<S>::solve_coupled(Dynamics& dyn, const BlockShifts<S>& sh, cons
     stage_v_[i] = st.v0[i] + h * dv;
   }
   dyn.accelerations(st.t + h, stage_q_.data(), stage_v_.data(), w_real_.data());  // w_real_: scratch
-  ++stats.rhs_evals;
+  // D, K there at the solved accelerations (the coupled solve's last
+  // assembly was at a unit acceleration of one free joint).
+  dyn.coupled_residual(st.t + h, stage_q_.data(), stage_v_.data(), w_real_.data(), stage_rhs_.data());
+  stats.rhs_evals += 2;
   if (!factor_blocks(dyn.system(), sh, Ne, true)) return false;
   if (!border_.build(m_, dyn, sh, real_, cplx_)) return false;
+  // The first node's change over the step (a node just released: EI/eps^3)
+  // taken in exactly, as for kinematic runs (StageSolver::setup_correction),
+  // from the stage matrices of the first sweep.
+  const NodeBlock frozen = node_block(dyn.system());
+  NodeBlock stage[S];
+  const bool can_correct = Ne >= 2 && m_.solver.stage_solve == StageSolve::transformed;
+  bool first = true;
   // R_s = -(coupled residual at stage s): the elastic rows' M A - r, the free
   // rows' Q - tau.
   auto residual = [&] {
@@ -46,12 +55,15 @@ bool StageSolver<S>::solve_coupled(Dynamics& dyn, const BlockShifts<S>& sh, cons
       double* R = &residual_[s * N];
       dyn.coupled_residual(st.t + cs * h, stage_q_.data(), stage_v_.data(), &stage_acc_[s * N], R);
       for (int i = 0; i < N; ++i) R[i] = -R[i];
+      if (first && can_correct) stage[s] = node_block(dyn.system());
     }
     stats.rhs_evals += S;
   };
   auto solve_blocks = [&] {
+    if (first) corrected_ = can_correct && setup_correction(frozen, stage, sh, h, 1e-2, true), first = false;
     border_.solve_real(real_, sh.mu0, w_real_.data());
     for (int k = 1; k < blocks; ++k) border_.solve_cplx(k, cplx_[k], sh.mu[k], w_cplx_[k].data());
+    if (corrected_) correct(sh);
   };
   return sweeps(sh, st, stats, residual, solve_blocks);
 }

@@ -102,7 +102,21 @@ class StageSolver {
               SolveBlocks&& solve_blocks);
   void initial_guess(const StepStart& st);
   double newton_update(const BlockShifts<S>& sh, const StepStart& st);
-  bool setup_correction(const System& sys, const BlockShifts<S>& sh, double h, double threshold);
+  // The first node's 2 x 2 blocks of M, D, K: of the matrices the blocks are
+  // factored on (frozen) and at each stage time (stage[s]).
+  struct NodeBlock {
+    Eigen::Matrix2d M, D, K;
+  };
+  static NodeBlock node_block(const System& sys) {
+    NodeBlock b;
+    for (int al = 0; al < 2; ++al)
+      for (int be = 0; be < 2; ++be)
+        b.M(al, be) = sys.M(al, be), b.K(al, be) = sys.K(al, be), b.D(al, be) = sys.has_D ? sys.D(al, be) : 0.0;
+    return b;
+  }
+  // bordered: the blocks carry the free joints' border (solve_coupled).
+  bool setup_correction(const NodeBlock& frozen, const NodeBlock* stage, const BlockShifts<S>& sh, double h,
+                        double threshold, bool bordered);
   void correct(const BlockShifts<S>& sh);
   bool solve_direct(bool has_D, double h);
 
@@ -152,8 +166,8 @@ StageSolver<S>::StageSolver(const Model& m, const Tableau<S>& tb)
     for (int s = 0; s < S; ++s)
       for (int j = 0; j < S; ++j) block_part_[k][s][j] = tb_.V[s][k] * tb_.Vi[k][j];
   for (int be = 0; be < 2; ++be) {
-    unit_real_[be] = Eigen::VectorXd::Zero(m.dofs);
-    for (int k = 1; k < blocks; ++k) unit_cplx_[k][be] = Eigen::VectorXcd::Zero(m.dofs);
+    unit_real_[be] = Eigen::VectorXd::Zero(m.dofs + m.free_joints);
+    for (int k = 1; k < blocks; ++k) unit_cplx_[k][be] = Eigen::VectorXcd::Zero(m.dofs + m.free_joints);
   }
 }
 
@@ -167,10 +181,19 @@ bool StageSolver<S>::solve(Dynamics& dyn, const BlockShifts<S>& sh, const StepSt
   const bool can_correct = ok && N_ >= 2 && mode == StageSolve::transformed;
   // Below a 1% change the sweeps converge without the correction, whose
   // cost would not pay there (docs/integrators.md).
-  corrected_ = can_correct && setup_correction(sys, sh, st.h, 1e-2);
+  NodeBlock frozen, stage[S];
+  if (can_correct) {
+    frozen = node_block(sys);
+    for (int s = 0; s < S; ++s)
+      for (int al = 0; al < 2; ++al)
+        for (int be = 0; be < 2; ++be)
+          stage[s].M(al, be) = stage_M_[s](al, be), stage[s].K(al, be) = stage_K_[s](al, be),
+          stage[s].D(al, be) = sys.has_D ? stage_D_[s](al, be) : 0.0;
+  }
+  corrected_ = can_correct && setup_correction(frozen, stage, sh, st.h, 1e-2, false);
   bool solved = ok && newton(sys, sh, st, stats);
   if (!solved && can_correct && !corrected_)  // before going direct
-    solved = (corrected_ = setup_correction(sys, sh, st.h, 0.0)) && newton(sys, sh, st, stats);
+    solved = (corrected_ = setup_correction(frozen, stage, sh, st.h, 0.0, false)) && newton(sys, sh, st, stats);
   if (solved) return true;
   ++stats.direct_solves;
   return solve_direct(sys.has_D, st.h);
@@ -319,18 +342,18 @@ double StageSolver<S>::newton_update(const BlockShifts<S>& sh, const StepStart& 
 // variation (axial force, spin) is smooth and left to the sweeps.
 // Returns false when that change is below `threshold` of the frozen operator there.
 template <int S>
-bool StageSolver<S>::setup_correction(const System& sys, const BlockShifts<S>& sh, double h, double threshold) {
-  const bool has_D = sys.has_D;
+bool StageSolver<S>::setup_correction(const NodeBlock& fz, const NodeBlock* stage, const BlockShifts<S>& sh, double h,
+                                      double threshold, bool bordered) {
   double frozen = 0.0, change = 0.0;
   for (int s = 0; s < S; ++s) {
     double sa = 0.0, sa2 = 0.0;
     for (int j = 0; j < S; ++j) sa += std::abs(tb_.a[s][j]), sa2 += std::abs(tb_.a2[s][j]);
     for (int al = 0; al < 2; ++al)
       for (int be = 0; be < 2; ++be) {
-        const double dM = stage_M_[s](al, be) - sys.M(al, be), dK = stage_K_[s](al, be) - sys.K(al, be);
-        const double dD = has_D ? stage_D_[s](al, be) - sys.D(al, be) : 0.0;
-        frozen = std::max(frozen, std::abs(sys.M(al, be)) + h * sa * (has_D ? std::abs(sys.D(al, be)) : 0.0) +
-                                      h * h * sa2 * std::abs(sys.K(al, be)));
+        const double dM = stage[s].M(al, be) - fz.M(al, be), dK = stage[s].K(al, be) - fz.K(al, be);
+        const double dD = stage[s].D(al, be) - fz.D(al, be);
+        frozen = std::max(frozen, std::abs(fz.M(al, be)) + h * sa * std::abs(fz.D(al, be)) +
+                                      h * h * sa2 * std::abs(fz.K(al, be)));
         change = std::max(change, std::abs(dM) + h * sa * std::abs(dD) + h * h * sa2 * std::abs(dK));
         for (int j = 0; j < S; ++j)
           node_change_(2 * s + al, 2 * j + be) =
@@ -342,11 +365,13 @@ bool StageSolver<S>::setup_correction(const System& sys, const BlockShifts<S>& s
   for (int be = 0; be < 2; ++be) {
     unit_real_[be].head(N).setZero();
     unit_real_[be][be] = 1.0;
-    real_.solve(unit_real_[be].data());
+    if (bordered) border_.solve_real(real_, sh.mu0, unit_real_[be].data());
+    else real_.solve(unit_real_[be].data());
     for (int k = 1; k < blocks; ++k) {
       unit_cplx_[k][be].head(N).setZero();
       unit_cplx_[k][be][be] = 1.0;
-      cplx_[k].solve(unit_cplx_[k][be].data());
+      if (bordered) border_.solve_cplx(k, cplx_[k], sh.mu[k], unit_cplx_[k][be].data());
+      else cplx_[k].solve(unit_cplx_[k][be].data());
     }
   }
   // W: the unit solution for (j, be), back-transformed, at (s, al).
