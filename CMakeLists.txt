@@ -37,6 +37,7 @@ if(SLIDELINK_RENDER AND NOT EXISTS ${PROJECT_SOURCE_DIR}/render/CMakeLists.txt)
 endif()
 if(SLIDELINK_RENDER)
   add_subdirectory(render)
+  add_subdirectory(serve)  # slidelink serve (issue 15)
 endif()
 add_subdirectory(app)
 add_subdirectory(sundials)  # after app: links its integrators into the executable; returns early when SLIDELINK_SUNDIALS is OFF

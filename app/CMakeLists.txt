@@ -24,6 +24,9 @@ if(SLIDELINK_RENDER)
   target_link_options(slidelink_draw PRIVATE -Wl,--exclude-libs,ALL)
   set_target_properties(slidelink_draw PROPERTIES PREFIX "lib" LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
   add_dependencies(slidelink slidelink_draw)
+  # slidelink serve (issue 15): its command line here, the server in the module.
+  target_sources(slidelink PRIVATE cmd_serve.cpp)
+  target_link_libraries(slidelink_draw PRIVATE slidelink_serve)
 endif()
 # The executable sits at build/slidelink, where README and CI call it.
 set_target_properties(slidelink PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -20,6 +20,7 @@ int run_cli(int argc, char** argv) {
   slidelink::app::register_core_commands(app, exit_code);
 #ifdef SLIDELINK_HAVE_RENDER
   slidelink::app::register_render_commands(app, exit_code);
+  slidelink::app::register_serve_command(app, exit_code);
 #endif
   try {
     app.parse(argc, argv);

@@ -45,6 +45,8 @@ F* entry(const char* cmd, const char* name) {
 
 }  // namespace
 
+void* draw_entry(const char* cmd, const char* name) { return entry<void>(cmd, name); }
+
 void register_render_commands(CLI::App& app, int& exit_code) {
   auto r = std::make_shared<RenderArgs>();
   CLI::App* rc = app.add_subcommand("render", "render a case's animation to MP4 and/or PNG frames (headless)");

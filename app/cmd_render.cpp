@@ -14,6 +14,7 @@
 
 #include "app/commands.hpp"
 #include "app/draw_args.hpp"
+#include "app/serve_args.hpp"
 #include "core/atomic_file.hpp"
 #include "core/load.hpp"
 #include "core/simulate.hpp"
@@ -22,6 +23,7 @@
 #include "render/frame_sink.hpp"
 #include "render/plot.hpp"
 #include "render/png_io.hpp"
+#include "serve/server.hpp"
 #ifdef SLIDELINK_HAVE_SUNDIALS
 #include "sundials/cvode_integrator.hpp"
 #endif
@@ -261,6 +263,9 @@ int entry(F&& f) {
 // The module's entry points, looked up by name from app/cmd_draw.cpp.
 extern "C" int slidelink_draw_render(const RenderArgs* a) {
   return entry([&] { return cmd_render(*a); });
+}
+extern "C" int slidelink_draw_serve(const ServeArgs* a) {  // app/cmd_serve.cpp
+  return entry([&] { return serve::serve_main(*a); });
 }
 extern "C" int slidelink_draw_sheet(const SheetArgs* a) {
   return entry([&] { return cmd_sheet(*a); });

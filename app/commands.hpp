@@ -32,6 +32,9 @@ int run_cli(int argc, char** argv);
 
 void register_core_commands(CLI::App& app, int& exit_code);    // run, info
 void register_render_commands(CLI::App& app, int& exit_code);  // render, plot, contact-sheet
+void register_serve_command(CLI::App& app, int& exit_code);     // serve (app/cmd_serve.cpp)
+// A function of the render module by name, or null (the error printed for `cmd`).
+void* draw_entry(const char* cmd, const char* name);
 void register_converge_commands(CLI::App& app, int& exit_code);  // converge, estimate; + cvode_* integrators when built
 
 }  // namespace slidelink::app

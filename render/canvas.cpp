@@ -78,6 +78,7 @@ struct Canvas::Impl {
   ImFont* title = nullptr;
   GLuint program = 0, vao = 0, vbo = 0, ibo = 0, font_tex = 0;
   GLint proj_loc = -1;
+  std::function<void(ImGuiIO&)> input;  // set_input()
 
   void make_current() {
     if (!OSMesaMakeCurrent(osmesa, buffer.data(), GL_UNSIGNED_BYTE, width, height))
@@ -239,9 +240,13 @@ ImDrawList* Canvas::begin(Rgba bg, const float* panel, Rgba pc) {
   Impl& I = *impl_;
   I.make_current();
   ImGuiIO& io = ImGui::GetIO();
-  io.DeltaTime = 1.0f / 30.0f;
   io.DisplaySize = ImVec2(static_cast<float>(I.width), static_cast<float>(I.height));
-  io.MousePos = ImVec2(-FLT_MAX, -FLT_MAX);  // no mouse: nothing hovers
+  if (I.input) {
+    I.input(io);
+  } else {
+    io.DeltaTime = 1.0f / 30.0f;
+    io.MousePos = ImVec2(-FLT_MAX, -FLT_MAX);  // no mouse: nothing hovers
+  }
   glClearColor(bg.r / 255.0f, bg.g / 255.0f, bg.b / 255.0f, 1.0f);
   glClear(GL_COLOR_BUFFER_BIT);
   if (panel && panel[2] > panel[0] && panel[3] > panel[1]) {
@@ -264,5 +269,9 @@ void Canvas::end(Image& out) {
   if (out.width != I.width || out.height != I.height) out = Image(I.width, I.height);
   std::memcpy(out.rgba.data(), I.buffer.data(), I.buffer.size());
 }
+
+void Canvas::discard() { ImGui::EndFrame(); }
+
+void Canvas::set_input(std::function<void(ImGuiIO&)> f) { impl_->input = std::move(f); }
 
 }  // namespace slidelink::render

@@ -8,6 +8,7 @@
 //
 // Only this class and canvas.cpp know about GL or OSMesa.
 
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -15,6 +16,7 @@
 
 struct ImDrawList;
 struct ImFont;
+struct ImGuiIO;
 
 namespace slidelink::render {
 
@@ -46,6 +48,13 @@ class Canvas {
   // Rasterises the frame and copies it into `out` (resized if needed). Alpha
   // is not meaningful (the writers use RGB only).
   void end(Image& out);
+  // Ends a frame begun with begin() without rasterising it: ImGui still takes
+  // its input (a click's press and release need a frame each).
+  void discard();
+  // Interactive use (slidelink serve): `f` sets this canvas' mouse, keys and
+  // time step in begin(), before ImGui's new frame. Without it every frame
+  // has no mouse and a 1/30 s step.
+  void set_input(std::function<void(ImGuiIO&)> f);
 
  private:
   struct Impl;

@@ -4,6 +4,7 @@
 
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <vector>
 
@@ -92,6 +93,22 @@ void write_png(const std::string& path, const Image& img) {
     if (rc != 0) throw RenderError("writing " + path + ": " + std::strerror(errno));
   }
   commit_or_throw(tmp);
+}
+
+std::string encode_png(const Image& img) {
+  if (img.width <= 0 || img.height <= 0) throw RenderError("encode_png: empty image");
+  char* data = nullptr;
+  std::size_t size = 0;
+  std::string err = "unknown libpng error";
+  std::vector<std::uint8_t> rgb(static_cast<std::size_t>(img.width) * 3);
+  std::FILE* f = ::open_memstream(&data, &size);
+  if (!f) throw RenderError(std::string("encode_png: ") + std::strerror(errno));
+  const bool ok = write_rows(f, img, rgb, err);
+  std::fclose(f);  // sets data and size
+  std::string out = ok && data ? std::string(data, size) : std::string();
+  std::free(data);
+  if (!ok) throw RenderError("encode_png: " + err);
+  return out;
 }
 
 Image read_png(const std::string& path) {

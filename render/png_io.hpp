@@ -12,6 +12,9 @@ namespace slidelink::render {
 // and renames it to `path`; on any failure no file is left and RenderError is thrown.
 void write_png(const std::string& path, const Image& img);
 
+// The same PNG in memory (slidelink serve's frames). Throws RenderError.
+std::string encode_png(const Image& img);
+
 // Reads any 8-bit PNG into RGBA. Throws RenderError.
 Image read_png(const std::string& path);
 

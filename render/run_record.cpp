@@ -6,11 +6,12 @@
 
 namespace slidelink::render {
 
-RunRecord record_run(const Model& m, double interval) {
+RunRecord record_run(const Model& m, double interval, const Observer& also) {
   RunRecord r{m, interval, {}, true, {}};
   r.frames.reserve(static_cast<std::size_t>(std::floor(m.duration / interval)) + 2);
   const RunResult res = simulate(m, interval, [&](const Sample& s) {
     r.frames.push_back(FrameState{s.t, *s.kin, *s.mesh, *s.q, s.joints});
+    if (also) also(s);
   });
   r.ok = res.ok;
   r.failure = res.failure;

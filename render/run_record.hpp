@@ -11,6 +11,7 @@
 #include "core/kinematics.hpp"
 #include "core/mesh.hpp"
 #include "core/model.hpp"
+#include "core/simulate.hpp"
 
 namespace slidelink::render {
 
@@ -34,6 +35,8 @@ struct RunRecord {
 
 // Simulates once with sample_interval = `interval` (never forcing the step
 // size); a failed run comes back with ok == false and the frames so far.
-RunRecord record_run(const Model& m, double interval);
+// `also`, when given, sees every sample after its frame is stored (slidelink
+// serve: the CSV rows and the progress of the same run).
+RunRecord record_run(const Model& m, double interval, const Observer& also = {});
 
 }  // namespace slidelink::render

@@ -68,7 +68,7 @@ SceneRenderer::SceneRenderer(const RunRecord& run, int width, int height, const 
   for (const FrameState& f : run.frames)
     for (int i = 0; i <= m.beam.elements * samples_per_el; ++i)
       grow(global_point(m, f.kin, f.q, Lt * i / (m.beam.elements * samples_per_el), magnify_));
-  const double vw = width - view_x0_, vh = height;
+  const double vw = std::max(width - view_x0_ - std::max(opt.reserve_right, 0.0f), 16.0f), vh = height;
   const double margin = 0.06 * std::min(vw, vh) + 3.0 * beam_w_;  // [px], room for discs and joints
   const Eigen::Vector2d size = (hi - lo).cwiseMax(1e-6);
   scale_ = std::min((vw - 2 * margin) / size.x(), (vh - 2 * margin) / size.y());
@@ -149,10 +149,20 @@ void SceneRenderer::draw_beam(ImDrawList* dl, const FrameState& f) const {
 }
 
 void SceneRenderer::draw(Canvas& canvas, std::size_t k, Image& out) const {
+  begin_frame(canvas);
+  compose(canvas, k);
+  canvas.end(out);
+}
+
+void SceneRenderer::begin_frame(Canvas& canvas) const {
+  const float panel_rect[4] = {0.0f, 0.0f, panel_w_, static_cast<float>(height_)};
+  canvas.begin(palette::background, opt_.overlay ? panel_rect : nullptr, palette::panel);
+}
+
+void SceneRenderer::compose(Canvas& canvas, std::size_t k) const {
   const Model& m = run_.model;
   const FrameState& f = run_.frames.at(k);
-  const float panel_rect[4] = {0.0f, 0.0f, panel_w_, static_cast<float>(height_)};
-  ImDrawList* dl = canvas.begin(palette::background, opt_.overlay ? panel_rect : nullptr, palette::panel);
+  ImDrawList* dl = ImGui::GetBackgroundDrawList();
   const float w = beam_w_;
 
   // Tip trace up to now (under everything).
@@ -209,7 +219,6 @@ void SceneRenderer::draw(Canvas& canvas, std::size_t k, Image& out) const {
     dl->AddText(font, fs, ImVec2(width_ - sz.x - 0.5f * fs, height_ - sz.y - 0.4f * fs),
                 IM_COL32(200, 200, 200, 255), mag_text_.c_str());
   }
-  canvas.end(out);
 }
 
 void SceneRenderer::draw_overlay(Canvas& canvas, std::size_t k) const {

@@ -36,6 +36,7 @@ struct SceneOptions {
   bool overlay = true;   // ImGui panel (text, legend, strip chart)
   bool trace = true;     // faint path of the tip
   bool tile_label = false;  // small "t = ..." label (contact-sheet tiles)
+  float reserve_right = 0.0f;  // [px] kept clear at the right edge (slidelink serve's controls)
 };
 
 // Body font size that suits a frame height. [px]
@@ -47,6 +48,11 @@ class SceneRenderer {
 
   // Draws frame k of the record on `canvas` (same size as given above) into `out`.
   void draw(Canvas& canvas, std::size_t k, Image& out) const;
+  // draw() in two halves, so that a caller can add ImGui windows (slidelink
+  // serve's controls) that decide k before the scene is drawn:
+  // begin_frame(canvas); ...windows...; compose(canvas, k); canvas.end(out).
+  void begin_frame(Canvas& canvas) const;
+  void compose(Canvas& canvas, std::size_t k) const;
 
   double magnify() const { return magnify_; }
   std::size_t frames() const { return run_.frames.size(); }

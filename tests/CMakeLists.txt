@@ -24,6 +24,8 @@ set_tests_properties(cli_contract PROPERTIES
 
 if(SLIDELINK_RENDER AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt)
   add_subdirectory(render)
+  add_subdirectory(serve)    # slidelink serve without a browser (issue 15)
+  add_subdirectory(browser)  # and in headless Chromium
 endif()
 
 # ctest splits test names at ';' and the halves then match no doctest case

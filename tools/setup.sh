@@ -9,16 +9,30 @@ PACKAGES=(cmake ninja-build g++ libeigen3-dev nlohmann-json3-dev doctest-dev lib
 PACKAGES+=(libosmesa6-dev libimgui-dev libavcodec-dev libavformat-dev libswscale-dev libavutil-dev
            libpng-dev libstb-dev fonts-dejavu-core pkg-config)
 PACKAGES+=(libsundials-dev)  # CVODE baselines (sundials/, issue 4); -DSLIDELINK_SUNDIALS=OFF builds without
+PACKAGES+=(libcpp-httplib-dev libturbojpeg0-dev)  # slidelink serve (serve/, issue 15)
 
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
+# The browser test's (tests/browser, issue 15) when tools/test.sh asks, by
+# command: Node.js may come from elsewhere than Debian. Optional on a
+# developer's machine (the test is then skipped), required in CI.
+optional=0
+if [ -n "${SLIDELINK_BROWSER:-}" ]; then
+  n=${#missing[@]}
+  command -v node >/dev/null 2>&1 || missing+=(nodejs)
+  command -v npm >/dev/null 2>&1 || missing+=(npm)
+  [ -x /usr/bin/chromium ] || missing+=(chromium)
+  [ -n "${SLIDELINK_REQUIRE_BROWSER:-}" ] || optional=$(( ${#missing[@]} - n ))
+fi
 if [ ${#missing[@]} -gt 0 ]; then
   SUDO=""; [ "$(id -u)" = 0 ] || SUDO=sudo
   echo "setup: installing ${missing[*]}" >&2
-  $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  if ! { $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null; }; then
+    [ "$optional" = ${#missing[@]} ] || exit 1
+    echo "setup: could not install ${missing[*]}; the browser test will be skipped" >&2
+  fi
 fi
 
 BUILD_DIR=${BUILD_DIR:-build}

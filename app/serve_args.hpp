@@ -1,0 +1,20 @@
+#pragma once
+// Arguments of `slidelink serve`, shared by its command line (app/cmd_serve.cpp,
+// in the executable) and the server (serve/server.cpp, in the render module).
+
+#include <string>
+#include <vector>
+
+namespace slidelink::app {
+
+struct ServeArgs {
+  std::string case_path;
+  std::vector<std::string> sets;
+  int port = 0;  // 0: any free port
+  std::string bind = "127.0.0.1";
+  std::string out = "out/serve";
+  std::string frames = "jpeg";  // jpeg | png
+  int quality = 85;             // JPEG
+};
+
+}  // namespace slidelink::app

@@ -1,0 +1,150 @@
+#include "serve/page.hpp"
+
+namespace slidelink::serve {
+
+// One request for a frame is always open (GET frame?after=SEQ: the server
+// answers when a newer one exists); input goes in batches, one POST in
+// flight at a time, moves coalesced. window.slidelink exposes the counters
+// the browser test reads (latencies: input event to the frame that shows it).
+const char* const kPageHtml = R"HTML(<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>slidelink serve</title>
+<style>
+html, body { margin: 0; height: 100%; background: #16191f; color: #c8ccd4; font: 13px sans-serif; overflow: hidden; }
+#screen { display: block; outline: none; }
+#bar { position: fixed; left: 0; right: 0; bottom: 0; height: 24px; line-height: 24px; padding: 0 8px;
+       background: #1e222a; white-space: nowrap; overflow: hidden; }
+#bar a { color: #4fd1c5; margin-left: 10px; }
+#info { color: #8a909c; }
+</style></head>
+<body><canvas id="screen" tabindex="0" width="1280" height="720"></canvas>
+<div id="bar"><span id="info">connecting</span><span id="downloads"></span></div>
+<script>
+"use strict";
+const BAR = 24, MAXW = 1920, MAXH = 1080;
+const cv = document.getElementById("screen"), ctx = cv.getContext("2d");
+const info = document.getElementById("info"), downloads = document.getElementById("downloads");
+const S = window.slidelink = { seq: 0, ack: -1, inputSeq: 0, sentAt: new Map(), latencies: [], unchanged: 0,
+                               frames: 0, time: NaN, run: 0, records: 0, status: null, frameLog: [], failed: "" };
+history.replaceState(null, "", location.pathname);  // the token lives in the cookie from here on
+
+let queue = [], inflight = false, sizeSent = "";
+function viewSize() {
+  return [Math.max(64, Math.min(MAXW, innerWidth | 0)), Math.max(64, Math.min(MAXH, (innerHeight - BAR) | 0))];
+}
+function layout() {
+  const [w, h] = viewSize();
+  cv.style.width = w + "px"; cv.style.height = h + "px";
+  flush();
+}
+function push(ev, stamp) {
+  const last = queue[queue.length - 1];
+  if (ev[0] === "m" && last && last[0] === "m") queue[queue.length - 1] = ev;  // moves coalesce
+  else queue.push(ev);
+  S.inputSeq++;
+  S.sentAt.set(S.inputSeq, stamp === undefined ? performance.now() : stamp);
+  flush();
+}
+async function flush() {
+  const [w, h] = viewSize(), size = w + "x" + h;
+  if (inflight || (!queue.length && size === sizeSent)) return;
+  const body = { seq: S.inputSeq, ev: queue };
+  if (size !== sizeSent) body.size = [w, h];
+  queue = []; sizeSent = size; inflight = true;
+  try {
+    const r = await fetch("events", { method: "POST", body: JSON.stringify(body), headers: { "Content-Type": "application/json" } });
+    if (r.status === 403) fail("the server refused the token (reload with the URL it printed)");
+  } catch (e) { sizeSent = ""; await sleep(300); }
+  inflight = false;
+  if (queue.length || viewSize().join("x") !== sizeSent) flush();
+}
+const sleep = ms => new Promise(r => setTimeout(r, ms));
+function fail(msg) { S.failed = msg; info.textContent = msg; }
+
+// Frame pixels of a mouse event (the canvas shows the frame at its own size when it fits).
+function pos(e) {
+  const r = cv.getBoundingClientRect();
+  return [(e.clientX - r.left) * cv.width / r.width, (e.clientY - r.top) * cv.height / r.height];
+}
+function mods(e) { return (e.ctrlKey ? 1 : 0) | (e.shiftKey ? 2 : 0) | (e.altKey ? 4 : 0) | (e.metaKey ? 8 : 0); }
+cv.addEventListener("mousemove", e => push(["m", ...pos(e)], e.timeStamp));
+cv.addEventListener("mouseleave", e => push(["m", -1, -1], e.timeStamp));
+cv.addEventListener("mousedown", e => { cv.focus(); push(["m", ...pos(e)], e.timeStamp); push(["b", e.button, 1, mods(e)], e.timeStamp); e.preventDefault(); });
+window.addEventListener("mouseup", e => push(["b", e.button, 0, mods(e)], e.timeStamp));
+cv.addEventListener("contextmenu", e => e.preventDefault());
+cv.addEventListener("wheel", e => {
+  const k = e.deltaMode === 1 ? 1 / 3 : e.deltaMode === 2 ? 3 : 1 / 100;  // ImGui: one unit is about 5 lines
+  push(["w", -e.deltaX * k, -e.deltaY * k], e.timeStamp); e.preventDefault();
+}, { passive: false });
+const NAMED = new Set(["Tab", "ArrowLeft", "ArrowRight", "ArrowUp", "ArrowDown", "PageUp", "PageDown", "Home", "End",
+                       "Insert", "Delete", "Backspace", "Enter", "Escape", " "]);
+const SHORTCUT = new Set(["a", "c", "v", "x", "y", "z"]);
+function keyEvent(e, down) {
+  const k = e.key.length === 1 ? e.key.toLowerCase() : e.key;
+  const named = NAMED.has(e.key), shortcut = SHORTCUT.has(k) && (e.ctrlKey || e.metaKey);
+  if (named || shortcut || (!down && SHORTCUT.has(k))) {
+    if (down && e.repeat) push(["k", e.key, 0, mods(e)], e.timeStamp);  // a held key repeats: release, press
+    push(["k", e.key, down ? 1 : 0, mods(e)], e.timeStamp);
+  } else if (["Control", "Shift", "Alt", "Meta"].includes(e.key)) {
+    push(["k", e.key, down ? 1 : 0, mods(e)], e.timeStamp);  // modifiers only
+  }
+  if (down && e.key.length === 1 && !e.ctrlKey && !e.metaKey) push(["t", e.key.codePointAt(0)], e.timeStamp);
+  if (named || shortcut) e.preventDefault();
+}
+window.addEventListener("keydown", e => keyEvent(e, true));
+window.addEventListener("keyup", e => keyEvent(e, false));
+window.addEventListener("resize", layout);
+
+async function refreshStatus() {
+  try {
+    const r = await fetch("status", { cache: "no-store" });
+    if (r.status !== 200) return;
+    S.status = await r.json();
+    downloads.textContent = "";
+    for (const rec of S.status.records) {
+      for (const kind of ["csv", "mp4", "json"]) {
+        const a = document.createElement("a");
+        a.href = "download?id=" + rec.id + "&kind=" + kind; a.download = rec.files[kind]; a.textContent = rec.files[kind];
+        downloads.appendChild(a);
+      }
+    }
+  } catch (e) {}
+}
+
+async function frames() {
+  for (;;) {
+    let r;
+    try { r = await fetch("frame?after=" + S.seq + (S.ack >= 0 ? "&ack=" + S.ack : ""), { cache: "no-store" }); }
+    catch (e) { info.textContent = "disconnected, retrying"; await sleep(1000); continue; }
+    if (r.status === 403) return fail("the server refused the token (reload with the URL it printed)");
+    const input = +r.headers.get("X-Input");
+    const now0 = performance.now();
+    if (r.status === 204) {  // input taken that changed nothing on screen
+      for (const s of [...S.sentAt.keys()]) if (s <= input) { S.sentAt.delete(s); S.unchanged++; }
+      S.ack = input;
+      continue;
+    }
+    if (r.status !== 200) { await sleep(500); continue; }
+    const blob = await r.blob();
+    const bmp = await createImageBitmap(blob);
+    if (cv.width !== bmp.width || cv.height !== bmp.height) { cv.width = bmp.width; cv.height = bmp.height; }
+    ctx.drawImage(bmp, 0, 0);
+    bmp.close();
+    const now = performance.now();
+    S.seq = +r.headers.get("X-Seq"); S.ack = input; S.frames++;
+    S.time = +r.headers.get("X-Time");
+    cv.style.cursor = r.headers.get("X-Cursor") || "default";
+    const cost = (r.headers.get("X-Cost-Ms") || "0/0").split("/").map(Number);
+    S.frameLog.push({ at: now, t: S.time, bytes: blob.size, decode: now - now0, render: cost[0], encode: cost[1] });
+    if (S.frameLog.length > 2000) S.frameLog.splice(0, 1000);
+    for (const s of [...S.sentAt.keys()]) if (s <= input) { S.latencies.push(now - S.sentAt.get(s)); S.sentAt.delete(s); }
+    const run = +r.headers.get("X-Run"), recs = +r.headers.get("X-Records");
+    if (run !== S.run || recs !== S.records || !S.status) { S.run = run; S.records = recs; refreshStatus(); }
+    info.textContent = "t = " + S.time.toFixed(3) + " s, run " + run + ", frame " + S.seq;
+  }
+}
+layout();
+frames();
+</script></body></html>
+)HTML";
+
+}  // namespace slidelink::serve

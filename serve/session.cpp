@@ -1,0 +1,667 @@
+#include "serve/session.hpp"
+
+#include <imgui.h>
+#include <imgui_internal.h>  // ErrorCheckEndFrameRecover
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <condition_variable>
+#include <cstring>
+#include <deque>
+#include <filesystem>
+#include <mutex>
+#include <thread>
+
+#include "core/csv.hpp"
+#include "core/load.hpp"
+#include "render/canvas.hpp"
+#include "render/frame_sink.hpp"
+#include "render/scene.hpp"
+#include "serve/panel.hpp"
+
+namespace slidelink::serve {
+
+namespace {
+
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+using render::Canvas;
+using render::Image;
+using render::RunRecord;
+using render::SceneOptions;
+using render::SceneRenderer;
+
+double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+// Thrown from the run's observer when a newer edit supersedes it.
+struct Superseded {};
+
+// The frames of a run are kept for playback: their size is bounded. [doubles]
+constexpr double kMaxStoredValues = 4e7;
+
+// A run of `j`: the frames at the case's output interval (the CSV's rows,
+// so the CSV is `slidelink run`'s, byte for byte) with the charts' series.
+std::shared_ptr<RunOutcome> run_case(const json& j, const std::string& name, std::uint64_t gen,
+                                     std::atomic<double>& progress, const std::atomic<bool>& cancel) {
+  auto out = std::make_shared<RunOutcome>();
+  out->gen = gen;
+  out->case_json = j;
+  const auto t0 = Clock::now();
+  try {
+    const Model m = model_from_json(j, name);
+    if (m.beam.discretisation == Discretisation::spectral) {
+      out->error = "beam.discretisation: spectral runs are not drawn (the scene draws the FE mesh)";
+      return out;
+    }
+    const double rows = std::floor(m.duration / m.output_interval) + 1;
+    if (rows * m.dofs > kMaxStoredValues) {
+      out->error = "output.interval: " + std::to_string(static_cast<long>(rows)) + " samples of " +
+                   std::to_string(m.dofs) + " coordinates are too many to keep for playback (raise it)";
+      return out;
+    }
+    CsvTrace trace(m);
+    auto rec = std::make_shared<RunRecord>(render::record_run(m, m.output_interval, [&](const Sample& s) {
+      if (cancel.load(std::memory_order_relaxed)) throw Superseded{};
+      trace.add(s);
+      progress.store(s.t / m.duration, std::memory_order_relaxed);
+    }));
+    out->wall_ms = 1e3 * seconds(Clock::now() - t0);
+    if (!rec->ok || rec->frames.empty()) {
+      out->error = "numerical failure: " + rec->failure;
+      return out;
+    }
+    for (std::size_t k = 0; k < rec->frames.size(); ++k) {
+      const render::FrameState& f = rec->frames[k];
+      out->tip_mm.push_back(static_cast<float>(1e3 * rec->tip_deflection(k)));
+      out->torque1.push_back(static_cast<float>(f.joints.torque1));
+      out->torque2.push_back(static_cast<float>(f.joints.torque2));
+      out->slide_force.push_back(static_cast<float>(f.joints.slide_force));
+      out->tip_peak_mm = std::max(out->tip_peak_mm, std::abs(out->tip_mm.back()));
+    }
+    out->csv = trace.text();
+    out->record = std::move(rec);
+  } catch (const LoadError& e) {
+    out->error = e.what();
+  }
+  return out;
+}
+
+// [A-Za-z0-9_-] of a case name, for the recordings' file names.
+std::string file_stem(const std::string& name) {
+  std::string s;
+  for (char c : name) s += std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' ? c : '_';
+  if (s.empty() || s.size() > 64) s = s.empty() ? "case" : s.substr(0, 64);
+  return s;
+}
+
+// The CSS cursor for ImGui's wish.
+const char* css_cursor(ImGuiMouseCursor c) {
+  switch (c) {
+    case ImGuiMouseCursor_TextInput: return "text";
+    case ImGuiMouseCursor_ResizeEW: return "ew-resize";
+    case ImGuiMouseCursor_ResizeNS: return "ns-resize";
+    case ImGuiMouseCursor_Hand: return "pointer";
+    case ImGuiMouseCursor_NotAllowed: return "not-allowed";
+    default: return "default";
+  }
+}
+
+}  // namespace
+
+// A recording: the MP4 is drawn on the render thread (ImGui's context is
+// process-wide) from frames a thread of its own simulates at 1/fps, as
+// `slidelink render` would; the CSV and the case are written when it is done.
+struct RecordJob {
+  int id = 0;
+  std::string stem;
+  std::filesystem::path dir;
+  std::shared_ptr<const RunOutcome> run;
+  SceneOptions scene_opt;
+  int width = 0, height = 0, fps = 30;
+  std::atomic<bool> cancel{false};
+  std::atomic<bool> frames_ready{false};
+  std::atomic<double> sim_progress{0.0};
+  std::thread sim;
+  std::optional<RunRecord> frames;  // written by sim before frames_ready
+  std::string error;                // likewise
+  // Render-thread side.
+  std::unique_ptr<Canvas> canvas;
+  std::unique_ptr<SceneRenderer> scene;
+  std::unique_ptr<render::FrameSink> mp4;
+  std::size_t next = 0;
+  Image img;
+
+  ~RecordJob() {
+    cancel = true;
+    if (sim.joinable()) sim.join();
+  }
+  double progress() const {
+    if (!frames_ready) return 0.5 * sim_progress.load();
+    return 0.5 + 0.5 * static_cast<double>(next) / static_cast<double>(std::max<std::size_t>(1, frames->frames.size()));
+  }
+};
+
+struct Recording {
+  int id = 0;
+  std::string stem;
+  std::filesystem::path dir;
+};
+
+struct Session::Impl {
+  SessionOptions opt;
+  std::string name;
+
+  // Shared between the HTTP handlers, the render thread and the run thread.
+  mutable std::mutex mu;
+  std::condition_variable wake;      // the render thread
+  std::condition_variable wake_run;  // the run thread
+  std::condition_variable frame_cv;  // frame waiters
+  bool stopping = false;
+  std::deque<InputBatch> inbox;
+  int view_w = 1280, view_h = 720;
+  int waiters = 0;
+  bool latest_taken = false;  // the newest frame went to a page: someone watches
+  std::shared_ptr<const Frame> latest;
+  std::uint64_t acked_input = 0;
+  bool rerun_request = false, record_request = false;
+  Counters counters;
+  json snapshot = json::object();  // the render thread's state for status()
+  std::optional<json> run_job;
+  std::uint64_t run_gen = 0;
+  bool running = false;
+  std::shared_ptr<const RunOutcome> finished;  // for the render thread
+  std::vector<Recording> records;
+  std::atomic<bool> cancel_run{false};
+  std::atomic<double> run_progress{0.0};
+
+  std::thread render_thread, run_thread;
+
+  // The render thread's own.
+  std::unique_ptr<Canvas> canvas;
+  std::shared_ptr<const RunOutcome> shown;
+  std::unique_ptr<SceneRenderer> scene;
+  std::string scene_error, run_error, record_error;
+  PanelState ps;
+  InputState input;
+  Layout layout;
+  Image img, sent;
+  std::unique_ptr<FrameEncoder> encoder;
+  std::unique_ptr<RecordJob> job;
+  std::uint64_t seq = 0, input_taken = 0;
+  int next_record = 1;
+  Clock::time_point last_frame = Clock::now(), last_tick = Clock::now(), last_paint = Clock::now();
+  const char* cursor = "default";
+  double render_ms = 0.0;  // the last rasterised frame's
+
+  Impl(json j, std::string n, SessionOptions o) : opt(std::move(o)), name(std::move(n)) {
+    ps.draft = j;
+    encoder = std::make_unique<FrameEncoder>(opt.codec, opt.jpeg_quality);
+    run_job = std::move(j);
+    run_thread = std::thread([this] { run_loop(); });
+    render_thread = std::thread([this] { render_loop(); });
+  }
+
+  void stop() {
+    {
+      std::lock_guard lk(mu);
+      stopping = true;
+    }
+    cancel_run = true;
+    wake.notify_all();
+    wake_run.notify_all();
+    frame_cv.notify_all();
+    if (render_thread.joinable()) render_thread.join();
+    if (run_thread.joinable()) run_thread.join();
+  }
+
+  // --- run thread -------------------------------------------------------
+  void run_loop() {
+    std::unique_lock lk(mu);
+    for (;;) {
+      wake_run.wait(lk, [&] { return stopping || run_job.has_value(); });
+      if (stopping) return;
+      const json j = std::move(*run_job);
+      run_job.reset();
+      const std::uint64_t gen = ++run_gen;
+      running = true;
+      cancel_run = false;
+      run_progress = 0.0;
+      lk.unlock();
+      std::shared_ptr<RunOutcome> out;
+      try {
+        out = run_case(j, name, gen, run_progress, cancel_run);
+      } catch (const Superseded&) {
+      } catch (const std::exception& e) {  // out of memory, a render error: reported, never fatal
+        out = std::make_shared<RunOutcome>();
+        out->gen = gen;
+        out->error = e.what();
+      }
+      lk.lock();
+      running = run_job.has_value();
+      if (out) {
+        finished = std::move(out);
+        ++counters.runs;
+      }
+      wake.notify_all();
+    }
+  }
+
+  void submit(json j) {  // under mu
+    run_job = std::move(j);
+    cancel_run = true;  // the run under way, if any, is superseded
+    wake_run.notify_all();
+  }
+
+  // --- render thread ----------------------------------------------------
+  std::size_t frame_index() const {
+    if (!shown || !shown->record) return 0;
+    const auto& r = *shown->record;
+    const double k = std::round(ps.t / r.interval);
+    return static_cast<std::size_t>(std::clamp(k, 0.0, static_cast<double>(r.frames.size() - 1)));
+  }
+
+  void rebuild_scene() {
+    scene.reset();
+    scene_error.clear();
+    if (!shown || !shown->record || !canvas) return;
+    SceneOptions so;
+    so.magnify = ps.auto_magnify ? 0.0 : ps.magnify;
+    so.trace = ps.trace;
+    so.reserve_right = panel_width(canvas->width());
+    try {
+      scene = std::make_unique<SceneRenderer>(*shown->record, canvas->width(), canvas->height(), so);
+    } catch (const std::exception& e) {
+      scene_error = e.what();
+    }
+  }
+
+  void ensure_canvas(int w, int h) {
+    if (canvas && canvas->width() == w && canvas->height() == h) return;
+    canvas.reset();  // one GL context at a time for the view
+    canvas = std::make_unique<Canvas>(w, h, render::font_px_for(h));
+    canvas->set_input([this](ImGuiIO& io) {
+      const auto now = Clock::now();
+      const float dt = static_cast<float>(std::clamp(seconds(now - last_frame), 1e-4, 0.25));
+      last_frame = now;
+      io.ConfigInputTextCursorBlink = false;  // a caret blinks only if frames are drawn while idle
+      input.apply(io, dt);
+    });
+    rebuild_scene();
+  }
+
+  // One ImGui frame of the view: the controls, then the scene at the time
+  // they leave. Rasterised into img when `raster`, else only stepped.
+  void ui_frame(bool raster) {
+    if (scene)
+      scene->begin_frame(*canvas);
+    else
+      canvas->begin(render::palette::background);
+    try {
+      ui_body();
+    } catch (...) {  // leave ImGui's frame closed whatever went wrong in it
+      ImGui::ErrorCheckEndFrameRecover(nullptr);
+      canvas->discard();
+      throw;
+    }
+    {
+      std::lock_guard lk(mu);
+      ++counters.imgui_frames;
+      if (raster) ++counters.renders;
+    }
+    if (raster)
+      canvas->end(img);
+    else
+      canvas->discard();
+  }
+
+  void ui_body() {
+    layout.clear();
+    PanelView v;
+    v.shown = shown.get();
+    {
+      std::lock_guard lk(mu);
+      v.running = running;
+      for (const Recording& r : records) v.records.push_back(r.stem);
+    }
+    v.progress = run_progress.load();
+    v.error = !run_error.empty() ? run_error : scene_error;
+    v.recording = job != nullptr;
+    v.record_progress = job ? job->progress() : 0.0;
+    v.record_error = record_error;
+    v.out_dir = opt.out_dir;
+    v.scene_magnify = scene ? scene->magnify() : 1.0;
+    v.width = canvas->width(), v.height = canvas->height();
+    const PanelActions a = draw_panel(ps, v, layout);
+    if (a.rescene) rebuild_scene();
+    if (a.rerun) {
+      std::lock_guard lk(mu);
+      submit(ps.draft);
+    }
+    if (a.record) start_record();
+    if (scene) scene->compose(*canvas, frame_index());
+    cursor = css_cursor(ImGui::GetMouseCursor());
+  }
+
+  void start_record() {
+    if (job || !shown || !shown->record || !canvas) return;
+    auto j = std::make_unique<RecordJob>();
+    j->dir = opt.out_dir;
+    const std::string base = file_stem(shown->record->model.name);
+    std::error_code ec;
+    for (;; ++next_record) {  // a name no file has yet
+      char num[16];
+      std::snprintf(num, sizeof num, "-%03d", next_record);
+      j->stem = base + num;
+      bool used = false;
+      for (const char* ext : {".csv", ".mp4", ".json"}) used = used || std::filesystem::exists(j->dir / (j->stem + ext), ec);
+      if (!used) break;
+    }
+    ++next_record;
+    j->run = shown;
+    j->scene_opt.magnify = scene ? scene->magnify() : 0.0;
+    j->scene_opt.trace = ps.trace;
+    j->width = canvas->width() & ~1, j->height = canvas->height() & ~1;  // yuv420p: even
+    j->fps = opt.record_fps;
+    record_error.clear();
+    RecordJob* p = j.get();
+    j->sim = std::thread([this, p] {
+      try {
+        const Model& m = p->run->record->model;
+        p->frames.emplace(render::record_run(m, 1.0 / p->fps, [p, &m](const Sample& s) {
+          if (p->cancel.load(std::memory_order_relaxed)) throw Superseded{};
+          p->sim_progress = s.t / m.duration;
+        }));
+        if (!p->frames->ok) p->error = "numerical failure: " + p->frames->failure;
+      } catch (const Superseded&) {
+        p->error = "cancelled";
+      } catch (const std::exception& e) {
+        p->error = e.what();
+      }
+      p->frames_ready = true;
+      std::lock_guard lk(mu);
+      wake.notify_all();
+    });
+    job = std::move(j);
+  }
+
+  // Some of the recording's work, for at most `budget_ms`.
+  void record_slice(double budget_ms) {
+    if (!job || !job->frames_ready) return;
+    const auto t0 = Clock::now();
+    try {
+      if (!job->error.empty()) throw std::runtime_error(job->error);
+      const RunRecord& fr = *job->frames;
+      if (!job->mp4) {
+        job->canvas = std::make_unique<Canvas>(job->width, job->height, render::font_px_for(job->height));
+        job->scene = std::make_unique<SceneRenderer>(fr, job->width, job->height, job->scene_opt);
+        job->mp4 = render::make_mp4_sink((job->dir / (job->stem + ".mp4")).string());
+        job->mp4->open(job->width, job->height, job->fps);
+      }
+      while (job->next < fr.frames.size() && 1e3 * seconds(Clock::now() - t0) < budget_ms) {
+        job->scene->draw(*job->canvas, job->next, job->img);
+        job->mp4->write(job->img);
+        ++job->next;
+      }
+      if (job->next < fr.frames.size()) return;
+      job->mp4->finish();
+      write_file_atomic((job->dir / (job->stem + ".csv")).string(), job->run->csv);
+      write_file_atomic((job->dir / (job->stem + ".json")).string(), job->run->case_json.dump(2) + "\n");
+      std::lock_guard lk(mu);
+      records.push_back(Recording{static_cast<int>(records.size()) + 1, job->stem, job->dir});
+    } catch (const std::exception& e) {
+      record_error = std::string("recording failed: ") + e.what();
+    }
+    job.reset();  // an unfinished MP4's temporary goes with its sink
+  }
+
+  void publish(bool changed) {
+    std::shared_ptr<Frame> f;
+    if (changed) {
+      f = std::make_shared<Frame>();
+      const auto t0 = Clock::now();
+      encoder->encode(img, f->bytes);
+      f->encode_ms = 1e3 * seconds(Clock::now() - t0);
+      f->render_ms = render_ms;
+      f->mime = encoder->mime();
+      f->width = img.width, f->height = img.height;
+      f->t = shown && shown->record ? shown->record->frames[frame_index()].t : 0.0;
+      f->run = shown ? shown->gen : 0;
+      f->input = input_taken;
+      f->cursor = cursor;
+      sent = img;
+    }
+    json snap = status_json();
+    std::lock_guard lk(mu);
+    if (f) {
+      f->seq = ++seq;
+      f->records = static_cast<int>(records.size());
+      latest = f;
+      latest_taken = false;
+      ++counters.encodes;
+    }
+    acked_input = input_taken;
+    snapshot = std::move(snap);
+    frame_cv.notify_all();
+  }
+
+  json status_json() const {
+    json s;
+    s["view"] = {canvas ? canvas->width() : 0, canvas ? canvas->height() : 0};
+    s["t"] = shown && shown->record ? shown->record->frames[frame_index()].t : 0.0;
+    s["playing"] = ps.playing;
+    s["speed"] = ps.speed;
+    s["draft"] = ps.draft;
+    s["error"] = !run_error.empty() ? run_error : scene_error;
+    s["record_error"] = record_error;
+    s["recording"] = job != nullptr;
+    s["cursor"] = cursor;
+    if (shown && shown->record) {
+      const auto& m = shown->record->model;
+      s["shown"] = {{"run", shown->gen},
+                    {"duration", m.duration},
+                    {"samples", shown->record->frames.size()},
+                    {"end_mass", m.beam.end_mass},
+                    {"elements", m.beam.elements},
+                    {"formulation", to_string(m.formulation)},
+                    {"tip_peak_mm", shown->tip_peak_mm},
+                    {"tip_end_mm", shown->tip_mm.back()},
+                    {"wall_ms", shown->wall_ms},
+                    {"magnify", scene ? scene->magnify() : 0.0}};
+    }
+    json lay = json::object();
+    for (const auto& [k, r] : layout) lay[k] = {r[0], r[1], r[2], r[3]};
+    s["layout"] = lay;
+    return s;
+  }
+
+  // Waits for work, takes it, draws at most one published frame per pass.
+  void render_loop() {
+    std::unique_lock lk(mu);
+    bool dirty = true;  // the picture may differ from the last one sent
+    int settle = 0;     // frames still to draw after input, until the picture stops changing
+    const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / opt.max_fps));
+    for (;;) {
+      const bool animating = ps.playing && shown && shown->record;
+      auto periodic = [&] { return animating || running || job != nullptr; };  // moving pictures, progress bars
+      auto due = [&] { return last_paint + (animating ? period : std::chrono::milliseconds(100)); };
+      auto demand = [&] { return waiters > 0 || latest_taken; };  // someone waits for, or just took, a frame
+      auto ready = [&] {
+        if (stopping || !inbox.empty() || finished || rerun_request || record_request || (job && job->frames_ready))
+          return true;
+        return demand() && (dirty || settle > 0 || (periodic() && Clock::now() >= due()));
+      };
+      if (demand() && periodic())
+        wake.wait_until(lk, due(), ready);
+      else
+        wake.wait(lk, ready);
+      if (stopping) break;
+      if (demand() && periodic() && Clock::now() >= due()) dirty = true;
+      std::deque<InputBatch> batches;
+      batches.swap(inbox);
+      std::shared_ptr<const RunOutcome> done = std::move(finished);
+      finished = nullptr;
+      const bool want_rerun = std::exchange(rerun_request, false), want_record = std::exchange(record_request, false);
+      const int w = view_w, h = view_h;
+      const bool watched = demand();
+      lk.unlock();
+
+      try {
+        ensure_canvas(w, h);
+        if (done) {
+          if (done->record) {
+            shown = std::move(done);
+            run_error.clear();
+            ps.t = std::min(ps.t, shown->record->model.duration);
+            rebuild_scene();
+          } else {
+            run_error = done->error;
+          }
+          dirty = true;
+        }
+        if (want_rerun) {
+          std::lock_guard g(mu);
+          submit(ps.draft);
+        }
+        if (want_record) start_record(), dirty = true;
+        // Input: each step of it an ImGui frame; all but the last only step ImGui.
+        bool had_input = false;
+        for (std::size_t b = 0; b < batches.size(); ++b) {
+          const auto& ev = batches[b].events;
+          for (std::size_t pos = 0; pos < ev.size();) {
+            pos = input.take_frame(ev, pos);
+            if (pos < ev.size() || b + 1 < batches.size()) ui_frame(false);
+          }
+          input_taken = batches[b].seq;
+          had_input = true;
+        }
+        const auto now = Clock::now();
+        if (animating && !ps.scrubbing) {  // playback: simulated time follows the wall clock
+          const double T = shown->record->model.duration;
+          ps.t += ps.speed * std::min(seconds(now - last_tick), 0.25);
+          if (ps.t >= T) {
+            ps.t = ps.loop ? std::fmod(ps.t, T) : T;
+            if (!ps.loop) ps.playing = false;
+          }
+        }
+        last_tick = now;
+        if (had_input) settle = 2, dirty = true;
+        if (watched && (dirty || settle > 0)) {
+          const auto t_render = Clock::now();
+          ui_frame(true);
+          last_paint = Clock::now();
+          render_ms = 1e3 * seconds(last_paint - t_render);
+          const bool changed = sent.rgba.size() != img.rgba.size() ||
+                               std::memcmp(sent.rgba.data(), img.rgba.data(), img.rgba.size()) != 0;
+          settle = changed && settle > 0 ? settle - 1 : 0;
+          publish(changed);
+          dirty = false;
+        } else if (had_input) {
+          std::lock_guard g(mu);
+          acked_input = input_taken;
+          frame_cv.notify_all();
+        }
+        if (job) {
+          record_slice(watched && (animating || had_input || settle > 0) ? 6.0 : 40.0);
+          if (!job) dirty = true;  // finished: its names appear
+        }
+      } catch (const std::exception& e) {  // GL or encoder trouble: shown, never fatal
+        scene_error = std::string("render: ") + e.what();
+        dirty = false;
+      }
+      lk.lock();
+    }
+    lk.unlock();
+    job.reset();
+    scene.reset();
+    canvas.reset();
+  }
+};
+
+Session::Session(json case_json, std::string name, SessionOptions opt)
+    : impl_(std::make_unique<Impl>(std::move(case_json), std::move(name), std::move(opt))) {}
+
+Session::~Session() { impl_->stop(); }
+
+void Session::stop() { impl_->stop(); }
+
+void Session::push(InputBatch b) {
+  std::lock_guard lk(impl_->mu);
+  if (b.width > 0) impl_->view_w = b.width, impl_->view_h = b.height;
+  impl_->inbox.push_back(std::move(b));
+  impl_->wake.notify_all();
+}
+
+FrameWait Session::wait_frame(std::uint64_t after_frame, std::uint64_t after_input, std::chrono::milliseconds timeout) {
+  Impl& I = *impl_;
+  std::unique_lock lk(I.mu);
+  ++I.waiters;
+  I.wake.notify_all();
+  I.frame_cv.wait_for(lk, timeout, [&] {
+    return I.stopping || (I.latest && I.latest->seq > after_frame) || I.acked_input > after_input;
+  });
+  --I.waiters;
+  FrameWait r;
+  if (I.latest && I.latest->seq > after_frame) {
+    r.frame = I.latest;
+    I.latest_taken = true;
+    I.wake.notify_all();
+  }
+  r.input = I.acked_input;
+  return r;
+}
+
+json Session::status() const {
+  const Impl& I = *impl_;
+  std::lock_guard lk(I.mu);
+  json s = I.snapshot;
+  s["case"] = I.name;
+  s["running"] = I.running;
+  s["progress"] = I.running ? I.run_progress.load() : 1.0;
+  s["runs"] = I.counters.runs;
+  s["frame"] = I.latest ? I.latest->seq : 0;
+  s["counters"] = {{"renders", I.counters.renders},
+                   {"imgui_frames", I.counters.imgui_frames},
+                   {"encodes", I.counters.encodes},
+                   {"runs", I.counters.runs}};
+  json recs = json::array();
+  for (const Recording& r : I.records)
+    recs.push_back({{"id", r.id},
+                    {"name", r.stem},
+                    {"dir", I.opt.out_dir},
+                    {"files", {{"csv", r.stem + ".csv"}, {"mp4", r.stem + ".mp4"}, {"json", r.stem + ".json"}}}});
+  s["records"] = recs;
+  return s;
+}
+
+void Session::rerun() {
+  Impl& I = *impl_;
+  std::lock_guard lk(I.mu);
+  I.rerun_request = true;
+  I.wake.notify_all();
+}
+
+bool Session::record() {
+  Impl& I = *impl_;
+  std::lock_guard lk(I.mu);
+  I.record_request = true;
+  I.wake.notify_all();
+  return true;
+}
+
+std::optional<Download> Session::download(int id, const std::string& kind) const {
+  const Impl& I = *impl_;
+  std::lock_guard lk(I.mu);
+  if (id < 1 || id > static_cast<int>(I.records.size())) return std::nullopt;
+  const Recording& r = I.records[static_cast<std::size_t>(id - 1)];
+  const char* mime = kind == "csv" ? "text/csv" : kind == "mp4" ? "video/mp4" : kind == "json" ? "application/json" : nullptr;
+  if (!mime) return std::nullopt;
+  return Download{(r.dir / (r.stem + "." + kind)).string(), r.stem + "." + kind, mime};
+}
+
+Counters Session::counters() const {
+  std::lock_guard lk(impl_->mu);
+  return impl_->counters;
+}
+
+}  // namespace slidelink::serve

@@ -1,0 +1,87 @@
+#pragma once
+// One served case: the live scene with its Dear ImGui controls, rendered
+// offscreen on its own thread whenever something changes (input, playback a
+// viewer waits for, a finished rerun, a recording's progress), reruns in a
+// background thread, and recordings under the output directory.
+//
+// Threads: the HTTP handlers call the public functions; the render thread
+// owns every GL and ImGui context (ImGui's current context is a process
+// global, so no other thread draws); the run thread simulates.
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+
+#include "serve/codec.hpp"
+#include "serve/input.hpp"
+
+namespace slidelink::serve {
+
+struct SessionOptions {
+  std::string out_dir = "out/serve";  // recordings
+  FrameCodec codec = FrameCodec::jpeg;
+  int jpeg_quality = 85;
+  int record_fps = 30;        // MP4 recordings
+  double max_fps = 60.0;      // playback frames per second, at most
+};
+
+// One picture as published to the page.
+struct Frame {
+  std::uint64_t seq = 0;    // 1, 2, ... in publication order
+  std::uint64_t input = 0;  // the page's last event drawn into it
+  std::string bytes;        // compressed image
+  const char* mime = "image/jpeg";
+  int width = 0, height = 0;
+  double t = 0.0;           // simulated time shown [s]
+  std::uint64_t run = 0;    // the run shown (0: none yet)
+  int records = 0;          // recordings finished so far
+  std::string cursor = "default";  // the CSS cursor ImGui asks for
+  double render_ms = 0.0, encode_ms = 0.0;  // its cost on the render thread (wall)
+};
+
+struct FrameWait {
+  std::shared_ptr<const Frame> frame;  // a frame newer than asked for, or null
+  std::uint64_t input = 0;             // the page's last event taken, drawn or not
+};
+
+struct Counters {
+  std::uint64_t renders = 0;       // frames rasterised (GL + readback)
+  std::uint64_t imgui_frames = 0;  // ImGui frames, rasterised or not (input steps)
+  std::uint64_t encodes = 0;       // frames compressed and published
+  std::uint64_t runs = 0;          // reruns finished (including failed ones)
+};
+
+// A finished recording's file, for a download.
+struct Download {
+  std::string path, filename, mime;
+};
+
+class Session {
+ public:
+  // `case_json` must load (the caller checked it); `name` is its default name.
+  Session(nlohmann::json case_json, std::string name, SessionOptions opt);
+  ~Session();  // stops the threads; an unfinished recording leaves no file
+  Session(const Session&) = delete;
+  Session& operator=(const Session&) = delete;
+
+  void push(InputBatch batch);
+  // Waits up to `timeout` for a frame newer than `after_frame` (drawing one
+  // if something changed), or for input newer than `after_input` that
+  // changed nothing on screen.
+  FrameWait wait_frame(std::uint64_t after_frame, std::uint64_t after_input, std::chrono::milliseconds timeout);
+  nlohmann::json status() const;
+  void rerun();   // reruns the case as edited
+  bool record();  // records the run shown; false without one or while recording
+  std::optional<Download> download(int id, const std::string& kind) const;
+  Counters counters() const;
+  void stop();    // idempotent; wakes every waiter
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace slidelink::serve

@@ -1,0 +1,242 @@
+// slidelink serve in a real browser: Debian's headless Chromium driven by
+// puppeteer-core (no browser is downloaded). Opens the printed URL, waits for
+// the first frame, drags the timeline (measuring input-to-frame latency at
+// 1280x720), changes the end mass in the ImGui panel by mouse and keyboard,
+// records and checks the downloaded CSV against `slidelink run` of the saved
+// case, measures playback fps while reruns go on, and that an idle server
+// with the page open renders nothing.
+//
+//   node serve.test.mjs SLIDELINK CASE.json ARTIFACTS_DIR
+// Prints one JSON line of measurements at the end; exit 0 when every check passed.
+import { spawn, execFileSync } from "node:child_process";
+import fs from "node:fs";
+import os from "node:os";
+import path from "node:path";
+import puppeteer from "puppeteer-core";
+
+const [bin, casePath, artifacts] = process.argv.slice(2);
+if (!bin || !casePath || !artifacts) {
+  console.error("usage: node serve.test.mjs SLIDELINK CASE.json ARTIFACTS_DIR");
+  process.exit(2);
+}
+fs.mkdirSync(artifacts, { recursive: true });
+const tmp = fs.mkdtempSync(path.join(os.tmpdir(), "slidelink-browser-"));
+const outDir = path.join(tmp, "out");
+const W = 1280, H = 720, BAR = 24;
+let failures = 0;
+const check = (ok, what) => {
+  console.log((ok ? "ok   " : "FAIL ") + what);
+  if (!ok) failures++;
+};
+const sleep = ms => new Promise(r => setTimeout(r, ms));
+const quantile = (xs, q) => {
+  const s = [...xs].sort((a, b) => a - b);
+  return s.length ? s[Math.min(s.length - 1, Math.floor(q * s.length))] : NaN;
+};
+const cpuSeconds = pid => {  // utime + stime of a process [s]
+  const f = fs.readFileSync(`/proc/${pid}/stat`, "utf8").split(") ")[1].split(" ");
+  return (Number(f[11]) + Number(f[12])) / 100;  // USER_HZ
+};
+
+// --- the server: exactly one line on stdout
+// SERVE_ARGS="--frames png" measures the other codec (docs/serve.md).
+const extra = (process.env.SERVE_ARGS || "").split(" ").filter(Boolean);
+const server = spawn(bin, ["serve", casePath, "--out", outDir, ...extra], { stdio: ["ignore", "pipe", "pipe"] });
+let stdout = "", stderr = "";
+server.stdout.on("data", d => (stdout += d));
+server.stderr.on("data", d => (stderr += d));
+const exited = new Promise(r => server.on("exit", (code, sig) => r({ code, sig })));
+for (let i = 0; i < 200 && !stdout.includes("\n"); i++) await sleep(50);
+const m = /^serving http:\/\/127\.0\.0\.1:(\d+)\/\?token=([0-9a-f]{32})\n$/.exec(stdout);
+check(m !== null, `one line 'serving http://127.0.0.1:PORT/?token=<32 hex>' (got ${JSON.stringify(stdout)})`);
+if (!m) {
+  server.kill("SIGTERM");
+  console.error(stderr);
+  process.exit(1);
+}
+const base = `http://127.0.0.1:${m[1]}/`, token = m[2];
+const api = (p, opt = {}) => fetch(base + p, { ...opt, headers: { Authorization: "token " + token } });
+const status = async () => (await api("status")).json();
+
+const browser = await puppeteer.launch({
+  executablePath: process.env.CHROMIUM || "/usr/bin/chromium",
+  headless: true,
+  userDataDir: path.join(tmp, "profile"),
+  // Root in CI; the rest keeps Chromium off the (closed) network.
+  args: ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
+         "--disable-component-update", "--disable-sync", "--disable-dev-shm-usage"],
+  defaultViewport: { width: W, height: H + BAR },
+});
+const results = {};
+let page;
+try {
+  page = await browser.newPage();
+  page.on("pageerror", e => check(false, "page error: " + e.message));
+  const t0 = Date.now();
+  await page.goto(base + "?token=" + token);
+  await page.waitForFunction(() => window.slidelink.frames > 0 && window.slidelink.status && window.slidelink.status.layout &&
+                                   window.slidelink.status.layout.time, { timeout: 30000 });
+  results.first_frame_ms = Date.now() - t0;
+  check(true, `first frame after ${results.first_frame_ms} ms`);
+  check(!(await page.url()).includes("token"), "the token left the address bar (kept in the cookie)");
+  const size = await page.evaluate(() => [document.getElementById("screen").width, document.getElementById("screen").height]);
+  check(size[0] === W && size[1] === H, `frame at the page's size ${W}x${H} (got ${size})`);
+  await page.screenshot({ path: path.join(artifacts, "serve_first_frame.png") });
+  const S = () => page.evaluate(() => ({ ...window.slidelink, sentAt: window.slidelink.sentAt.size, latencies: window.slidelink.latencies.length }));
+  const layout = async name => (await status()).layout[name];
+  const centre = r => [(r[0] + r[2]) / 2, (r[1] + r[3]) / 2];
+  const acked = () => page.waitForFunction(() => window.slidelink.sentAt.size === 0, { timeout: 10000 });
+
+  // --- drag the timeline: the frame and the reported time change
+  const time = await layout("time");
+  const y = centre(time)[1];
+  const x0 = time[0] + 6, x1 = time[2] - 6;
+  const before = await S();
+  await page.mouse.move(x0, y);
+  await page.mouse.down();
+  await acked();
+  await page.evaluate(() => (window.slidelink.latencies = []));
+  const log0 = await page.evaluate(() => window.slidelink.frameLog.length);
+  results.load_before = os.loadavg()[0];
+  // Back and forth over the slider, one move at a time (each a new time, so a new frame).
+  const steps = 240;
+  for (let i = 1; i <= steps; i++) {
+    const u = (i % 80) / 80, f = Math.floor(i / 80) % 2 ? 1 - u : u;
+    await page.mouse.move(x0 + (x1 - x0) * (0.05 + 0.9 * f), y);
+    await acked();
+  }
+  await page.mouse.move(x0 + (x1 - x0) * 0.6, y);
+  await acked();
+  await page.mouse.up();
+  await acked();
+  const lat = await page.evaluate(() => window.slidelink.latencies);
+  const dragLog = await page.evaluate(n => window.slidelink.frameLog.slice(n), log0);
+  results.load_after = os.loadavg()[0];
+  results.drag_frames = { render_ms: +quantile(dragLog.map(f => f.render), 0.5).toFixed(2),
+                          encode_ms: +quantile(dragLog.map(f => f.encode), 0.5).toFixed(2),
+                          browser_decode_draw_ms: +quantile(dragLog.map(f => f.decode), 0.5).toFixed(2),
+                          kb: +quantile(dragLog.map(f => f.bytes / 1024), 0.5).toFixed(1) };
+  const after = await S();
+  results.latency_ms = { samples: lat.length, median: +quantile(lat, 0.5).toFixed(1), p99: +quantile(lat, 0.99).toFixed(1),
+                         max: +Math.max(...lat).toFixed(1) };
+  check(after.time > before.time + 0.5, `dragging the timeline moves the time shown (${before.time} -> ${after.time} s)`);
+  check(after.seq > before.seq + steps / 2, `and sends new frames (${after.seq - before.seq})`);
+  check(lat.length >= steps / 2, `latency samples: ${lat.length}`);
+  console.log(`     input to frame at ${W}x${H}: median ${results.latency_ms.median} ms, p99 ${results.latency_ms.p99} ms ` +
+              `(server render ${results.drag_frames.render_ms} + encode ${results.drag_frames.encode_ms} ms, browser ` +
+              `${results.drag_frames.browser_decode_draw_ms} ms, ${results.drag_frames.kb} KB; load ${results.load_before.toFixed(1)})`);
+  await page.screenshot({ path: path.join(artifacts, "serve_scrubbed.png") });
+
+  // --- change the end mass in the panel by mouse and keyboard: a rerun, a different trace
+  const st0 = await status();
+  const em = st0.layout.end_mass;
+  await page.mouse.click(em[0] + 30, centre(em)[1]);  // the text field: ImGui selects its text
+  await page.keyboard.type("2");
+  await page.keyboard.press("Enter");
+  await page.waitForFunction(run => window.slidelink.status && window.slidelink.status.shown &&
+                                    window.slidelink.status.shown.run > run, { timeout: 60000 }, st0.shown.run);
+  const st1 = await status();
+  check(st1.shown.end_mass === 2, `the end mass typed in the panel reran the case (end mass ${st1.shown.end_mass} kg)`);
+  check(st1.shown.tip_peak_mm !== st0.shown.tip_peak_mm && st1.shown.tip_end_mm !== st0.shown.tip_end_mm,
+        `the tip deflection trace changed (peak ${st0.shown.tip_peak_mm.toFixed(3)} -> ${st1.shown.tip_peak_mm.toFixed(3)} mm)`);
+  await page.waitForFunction(run => +window.slidelink.run === run, { timeout: 10000 }, st1.shown.run);
+  await page.screenshot({ path: path.join(artifacts, "serve_end_mass_2kg.png") });
+
+  // --- an invalid value: the loader's message, no crash, the old run stays
+  await page.mouse.click(em[0] + 30, centre(em)[1]);
+  await page.keyboard.type("-1");
+  await page.keyboard.press("Enter");
+  let st2 = await status();
+  for (let i = 0; i < 200 && !/end_mass/.test(st2.error); i++) await sleep(100), (st2 = await status());
+  check(/beam\.end_mass/.test(st2.error) && st2.shown.run === st1.shown.run,
+        `an invalid end mass shows the loader's message (${st2.error}) and keeps run ${st1.shown.run}`);
+  await page.screenshot({ path: path.join(artifacts, "serve_invalid_value.png") });
+  await page.mouse.click(em[0] + 30, centre(em)[1]);
+  await page.keyboard.type("2");
+  await page.keyboard.press("Enter");
+  await sleep(300);
+
+  // --- record from the page, download, and compare with `slidelink run` of the saved case
+  const rec = await layout("record");
+  await page.mouse.click(...centre(rec));
+  await page.waitForFunction(() => window.slidelink.records >= 1, { timeout: 120000 });
+  const dl = path.join(tmp, "downloads");
+  fs.mkdirSync(dl);
+  const cdp = await page.createCDPSession();
+  await cdp.send("Browser.setDownloadBehavior", { behavior: "allow", downloadPath: dl });
+  await page.waitForSelector("#downloads a");
+  const links = await page.$$eval("#downloads a", as => as.map(a => a.download));
+  check(links.length === 3, `three downloads offered: ${links.join(", ")}`);
+  for (const name of links) {
+    await page.click(`#downloads a[download="${name}"]`);
+  }
+  for (let i = 0; i < 100 && links.some(n => !fs.existsSync(path.join(dl, n))); i++) await sleep(100);
+  const [csvName, mp4Name, jsonName] = links;
+  check(links.every(n => fs.existsSync(path.join(dl, n))), "the browser downloaded all three");
+  const csv = fs.readFileSync(path.join(dl, csvName));
+  const saved = path.join(dl, jsonName);
+  const rerunCsv = path.join(tmp, "rerun.csv");
+  execFileSync(bin, ["run", saved, "--csv", rerunCsv, "-q"]);
+  check(Buffer.compare(csv, fs.readFileSync(rerunCsv)) === 0,
+        `the downloaded CSV (${csv.length} bytes) equals 'slidelink run' of the saved case, byte for byte`);
+  check(JSON.parse(fs.readFileSync(saved, "utf8")).beam.end_mass === 2, "the saved case has the edited end mass");
+  check(Buffer.compare(csv, fs.readFileSync(path.join(outDir, csvName))) === 0, `the same CSV is in --out (${csvName})`);
+  const mp4 = fs.readFileSync(path.join(dl, mp4Name));
+  check(mp4.length > 10000 && mp4.subarray(4, 8).toString() === "ftyp", `an MP4 (${mp4.length} bytes)`);
+
+  // --- playback fps while reruns of n = 4 run back to back
+  const play = await layout("play");
+  await page.mouse.click(...centre(play));
+  await sleep(500);
+  const runs0 = (await status()).runs;
+  const w0 = await page.evaluate(() => ({ at: performance.now(), n: window.slidelink.frameLog.length }));
+  const deadline = Date.now() + 3000;
+  let busy = 0;
+  while (Date.now() < deadline) {  // keep the run thread busy: a new rerun as soon as one ends
+    const r = (await status()).runs;
+    await api("rerun", { method: "POST" });
+    while ((await status()).runs === r && Date.now() < deadline + 5000) await sleep(20);
+    busy++;
+  }
+  const log = await page.evaluate(n => window.slidelink.frameLog.slice(n), w0.n);
+  const span = (log[log.length - 1].at - log[0].at) / 1000;
+  const distinct = log.filter((f, i) => i === 0 || f.t !== log[i - 1].t).length;
+  const runs1 = (await status()).runs;
+  results.playback = { fps: +(distinct / span).toFixed(1), frames: log.length, reruns: runs1 - runs0,
+                       mean_frame_kb: +(log.reduce((a, f) => a + f.bytes, 0) / log.length / 1024).toFixed(1),
+                       decode_ms_median: +quantile(log.map(f => f.decode), 0.5).toFixed(2),
+                       render_ms_median: +quantile(log.map(f => f.render), 0.5).toFixed(2), load: os.loadavg()[0] };
+  check(runs1 - runs0 >= 5, `reruns finished while playing: ${runs1 - runs0}`);
+  console.log(`     playback ${results.playback.fps} fps at ${W}x${H} during ${runs1 - runs0} reruns`);
+  await page.screenshot({ path: path.join(artifacts, "serve_playing.png") });
+  await page.mouse.click(...centre(play));  // pause
+
+  // --- idle with the page open: nothing rendered, little CPU
+  await sleep(1000);
+  const c0 = (await status()).counters, cpu0 = cpuSeconds(server.pid), wall0 = Date.now();
+  await sleep(3000);
+  const c1 = (await status()).counters, cpu1 = cpuSeconds(server.pid), wall1 = Date.now();
+  results.idle = { renders: c1.renders - c0.renders, encodes: c1.encodes - c0.encodes,
+                   cpu_percent: +((100 * (cpu1 - cpu0)) / ((wall1 - wall0) / 1000)).toFixed(2) };
+  check(results.idle.renders === 0 && results.idle.encodes === 0, `idle for 3 s with the page open: ${results.idle.renders} renders`);
+  check(results.idle.cpu_percent < 1.0, `idle CPU ${results.idle.cpu_percent}% of a core`);
+  await page.close();
+} catch (e) {
+  check(false, "exception: " + (e.stack || e));
+  if (page) await page.screenshot({ path: path.join(artifacts, "serve_failure.png") }).catch(() => {});
+  console.log("     status at the failure: " + JSON.stringify(await status().catch(() => ({}))).slice(0, 1500));
+} finally {
+  await browser.close();
+}
+
+server.kill("SIGTERM");
+const ex = await exited;
+check(ex.code === 0, `SIGTERM: exit 0 (got ${ex.code} ${ex.sig || ""})`);
+check(stdout.split("\n").length === 2, "nothing more on stdout than the one line");
+const left = fs.existsSync(outDir) ? fs.readdirSync(outDir).filter(f => !/^[A-Za-z0-9_-]+-\d{3}\.(csv|mp4|json)$/.test(f)) : [];
+check(left.length === 0, `no temporary file left in --out (${left.join(", ")})`);
+if (failures) console.error(stderr);
+console.log(JSON.stringify({ browser_test: failures ? "failed" : "passed", ...results }));
+fs.writeFileSync(path.join(artifacts, "serve_browser.json"), JSON.stringify(results, null, 2) + "\n");
+fs.rmSync(tmp, { recursive: true, force: true });
+process.exit(failures ? 1 : 0);

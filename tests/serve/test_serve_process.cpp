@@ -1,0 +1,396 @@
+// `slidelink serve` as a process, without a browser: the one line it prints,
+// the token, malformed and oversized requests, an idle server's frames and
+// CPU, 100 idle connections, a recording against `slidelink run`, and
+// SIGTERM in the middle of a recording.
+#include <doctest/doctest.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <httplib.h>  // last: its <resolv.h> defines _res
+
+extern char** environ;
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+const std::string kBin = SLIDELINK_BINARY;
+const std::string kCase = std::string(SLIDELINK_SOURCE_DIR) + "/cases/fig07_deploy_rotate.json";
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// A temporary directory of the test's own.
+struct TempDir {
+  fs::path path;
+  explicit TempDir(const std::string& tag) {
+    path = fs::temp_directory_path() / ("slidelink_serve_" + tag + "_" + std::to_string(::getpid()));
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~TempDir() { fs::remove_all(path); }
+};
+
+// utime + stime of a process [s].
+double cpu_seconds(pid_t pid) {
+  std::string s = slurp("/proc/" + std::to_string(pid) + "/stat");
+  std::istringstream in(s.substr(s.rfind(')') + 2));
+  std::string f;
+  double ut = 0, st = 0;
+  for (int i = 3; i <= 15 && in >> f; ++i) {
+    if (i == 14) ut = std::stod(f);
+    if (i == 15) st = std::stod(f);
+  }
+  return (ut + st) / static_cast<double>(::sysconf(_SC_CLK_TCK));
+}
+
+// slidelink serve, started with `args`; its stdout read through a pipe.
+struct Server {
+  pid_t pid = -1;
+  int out = -1;
+  std::string stdout_text, url, token;
+  int port = 0;
+
+  explicit Server(const std::vector<std::string>& args) {
+    int p[2];
+    REQUIRE(::pipe(p) == 0);
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_adddup2(&fa, p[1], 1);
+    posix_spawn_file_actions_addclose(&fa, p[0]);
+    std::vector<std::string> argv_s{kBin, "serve"};
+    argv_s.insert(argv_s.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (auto& a : argv_s) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    REQUIRE(posix_spawn(&pid, kBin.c_str(), &fa, nullptr, argv.data(), environ) == 0);
+    posix_spawn_file_actions_destroy(&fa);
+    ::close(p[1]);
+    out = p[0];
+  }
+  // Reads stdout until the first line (or the end); false on timeout.
+  bool read_line(double timeout_s = 60.0) {
+    const auto t_end = Clock::now() + std::chrono::duration<double>(timeout_s);
+    while (stdout_text.find('\n') == std::string::npos && Clock::now() < t_end) {
+      pollfd pf{out, POLLIN, 0};
+      if (::poll(&pf, 1, 100) <= 0) continue;
+      char buf[256];
+      const ssize_t n = ::read(out, buf, sizeof buf);
+      if (n <= 0) break;
+      stdout_text.append(buf, static_cast<std::size_t>(n));
+    }
+    std::smatch m;
+    static const std::regex re("^serving http://127\\.0\\.0\\.1:(\\d+)/\\?token=([0-9a-f]{32})\n");
+    if (!std::regex_search(stdout_text, m, re)) return false;
+    port = std::stoi(m[1]);
+    token = m[2];
+    url = "http://127.0.0.1:" + std::to_string(port) + "/?token=" + token;
+    return true;
+  }
+  httplib::Client client() const {
+    httplib::Client c("127.0.0.1", port);
+    c.set_read_timeout(30, 0);
+    return c;
+  }
+  httplib::Headers auth() const { return {{"Authorization", "token " + token}}; }
+  json status() const {
+    auto r = client().Get("/status", auth());
+    REQUIRE(r);
+    REQUIRE(r->status == 200);
+    return json::parse(r->body);
+  }
+  // Sends `sig`, reads the rest of stdout, returns the exit status (-1: did not exit in time).
+  int stop(int sig, double timeout_s = 30.0) {
+    ::kill(pid, sig);
+    const auto t_end = Clock::now() + std::chrono::duration<double>(timeout_s);
+    int st = 0;
+    while (Clock::now() < t_end) {
+      const pid_t r = ::waitpid(pid, &st, WNOHANG);
+      if (r == pid) {
+        pid = -1;
+        char buf[256];
+        ssize_t n;
+        while ((n = ::read(out, buf, sizeof buf)) > 0) stdout_text.append(buf, static_cast<std::size_t>(n));
+        return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return -1;
+  }
+  ~Server() {
+    if (pid > 0) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, nullptr, 0);
+    }
+    if (out >= 0) ::close(out);
+  }
+};
+
+// A raw request on a fresh connection; the status code of the answer (0: none).
+int raw_status(int port, const std::string& request) {
+  const int s = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(static_cast<std::uint16_t>(port));
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (::connect(s, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) return ::close(s), 0;
+  (void)!::write(s, request.data(), request.size());
+  std::string got;
+  char buf[512];
+  pollfd pf{s, POLLIN, 0};
+  while (got.find("\r\n") == std::string::npos && ::poll(&pf, 1, 10000) > 0) {
+    const ssize_t n = ::read(s, buf, sizeof buf);
+    if (n <= 0) break;
+    got.append(buf, static_cast<std::size_t>(n));
+  }
+  ::close(s);
+  return got.rfind("HTTP/1.1 ", 0) == 0 ? std::stoi(got.substr(9, 3)) : 0;
+}
+
+std::vector<fs::path> temporaries(const fs::path& dir) {
+  std::vector<fs::path> t;
+  if (!fs::exists(dir)) return t;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().filename().string().find(".part") != std::string::npos) t.push_back(e.path());
+  return t;
+}
+
+}  // namespace
+
+TEST_SUITE("serve_process") {
+
+TEST_CASE("one line on stdout, the token on every request then in a cookie, SIGINT ends it with 0") {
+  TempDir tmp("token");
+  Server s({kCase, "--out", (tmp.path / "out").string()});
+  REQUIRE_MESSAGE(s.read_line(), s.stdout_text);
+  auto c = s.client();
+  for (const char* path : {"/", "/status", "/frame?after=0", "/download?id=1&kind=csv", "/nothing", "/?token=0"}) {
+    auto r = c.Get(path);
+    REQUIRE(r);
+    CHECK_MESSAGE(r->status == 403, path);
+  }
+  auto wrong = c.Get("/status", {{"Authorization", "token " + std::string(32, '0')}});
+  CHECK(wrong->status == 403);
+  auto bad_cookie = c.Get("/status", {{"Cookie", "slidelink_token_" + std::to_string(s.port) + "=" + s.token + "x"}});
+  CHECK(bad_cookie->status == 403);
+  auto post = c.Post("/events", "{}", "application/json");
+  CHECK(post->status == 403);
+
+  auto page = c.Get("/?token=" + s.token);
+  REQUIRE(page);
+  CHECK(page->status == 200);
+  CHECK(page->body.find("<canvas") != std::string::npos);
+  const std::string set_cookie = page->get_header_value("Set-Cookie");
+  CHECK(set_cookie.find("slidelink_token_" + std::to_string(s.port) + "=" + s.token) == 0);
+  CHECK(set_cookie.find("HttpOnly") != std::string::npos);
+  CHECK(set_cookie.find("SameSite=Strict") != std::string::npos);
+  const std::string cookie = set_cookie.substr(0, set_cookie.find(';'));
+  auto st = c.Get("/status", {{"Cookie", "other=1; " + cookie}});
+  REQUIRE(st);
+  CHECK(st->status == 200);
+  CHECK(json::parse(st->body)["case"] == "fig07_deploy_rotate");
+  auto cross = c.Post("/rerun", {{"Cookie", cookie}, {"Origin", "http://evil.example"}}, "", "text/plain");
+  CHECK(cross->status == 403);
+
+  CHECK(s.stop(SIGINT) == 0);
+  CHECK(std::count(s.stdout_text.begin(), s.stdout_text.end(), '\n') == 1);
+}
+
+TEST_CASE("malformed requests get 400, oversized ones 413, nothing names a file") {
+  TempDir tmp("malformed");
+  Server s({kCase, "--out", (tmp.path / "out").string()});
+  REQUIRE(s.read_line());
+  auto c = s.client();
+  const auto h = s.auth();
+  struct Case {
+    const char* body;
+    int status;
+  };
+  for (const Case& k : {Case{"not json", 400}, Case{"{\"ev\": [[\"m\", \"x\", 1]]}", 400}, Case{"[]", 400},
+                        Case{"{\"ev\": [[\"k\", \"Enter\", 7]]}", 400}, Case{"{\"seq\": 1, \"ev\": []}", 204}}) {
+    auto r = c.Post("/events", h, k.body, "application/json");
+    REQUIRE(r);
+    CHECK_MESSAGE(r->status == k.status, k.body);
+  }
+  auto big = c.Post("/events", h, std::string(200 * 1024, ' '), "application/json");
+  REQUIRE(big);
+  CHECK(big->status == 413);
+  for (const char* path : {"/frame?after=x", "/frame?after=1&ack=-1", "/download?id=../../etc/passwd&kind=csv",
+                           "/download?id=1&kind=../../etc/passwd", "/download"}) {
+    auto r = c.Get(path, h);
+    REQUIRE(r);
+    CHECK_MESSAGE(r->status == 400, path);
+  }
+  for (const char* path : {"/etc/passwd", "/../../etc/passwd", "/download?id=1&kind=csv", "/cases/fig07_deploy_rotate.json"}) {
+    auto r = c.Get(path, h);
+    REQUIRE(r);
+    CHECK_MESSAGE(r->status == 404, path);
+  }
+  CHECK(raw_status(s.port, "BREW /pot HTCPCP/1.0\r\n\r\n") == 400);
+  CHECK(raw_status(s.port, "GET / HTTP/9.9\r\n\r\n") == 400);
+  CHECK(raw_status(s.port, std::string("\x01\x02\xff\r\n\r\n")) == 400);
+  CHECK(raw_status(s.port, "GET /" + std::string(20000, 'a') + " HTTP/1.1\r\n\r\n") == 414);
+  CHECK(s.stop(SIGTERM) == 0);
+}
+
+TEST_CASE("an idle server renders no frames and uses under 1% of a core") {
+  TempDir tmp("idle");
+  Server s({kCase, "--out", (tmp.path / "out").string()});
+  REQUIRE(s.read_line());
+  // Until a page asks, nothing is drawn (the first run is simulated, not rendered).
+  for (int i = 0; i < 300 && s.status()["runs"] == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  CHECK(s.status()["counters"]["renders"] == 0);
+  auto f = s.client().Get("/frame?after=0", s.auth());
+  REQUIRE(f);
+  CHECK(f->status == 200);
+  CHECK(f->get_header_value("Content-Type") == "image/jpeg");
+  CHECK(f->get_header_value("X-Seq") == "1");
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const json c0 = s.status()["counters"];
+  CHECK(c0["renders"] >= 1);
+  const double cpu0 = cpu_seconds(s.pid);
+  const auto t0 = Clock::now();
+  std::this_thread::sleep_for(std::chrono::seconds(3));
+  const double cpu = (cpu_seconds(s.pid) - cpu0) / std::chrono::duration<double>(Clock::now() - t0).count();
+  const json c1 = s.status()["counters"];
+  CHECK(c1["renders"] == c0["renders"]);
+  CHECK(c1["encodes"] == c0["encodes"]);
+  CHECK(c1["imgui_frames"] == c0["imgui_frames"]);
+  MESSAGE("idle server: " << 100 * cpu << "% of a core over 3 s");
+  CHECK(cpu < 0.01);
+  // A frame request with nothing new waits, then answers 204.
+  const auto w0 = Clock::now();
+  std::thread waiter([&] {
+    auto r = s.client().Get("/frame?after=" + c1["encodes"].dump() + "&ack=0", s.auth());
+    CHECK((!r || r->status == 204 || r->status == 200));
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  CHECK(s.status()["counters"]["renders"] == c0["renders"]);
+  CHECK(s.stop(SIGTERM) == 0);  // also ends the waiting request
+  waiter.join();
+  CHECK(std::chrono::duration<double>(Clock::now() - w0).count() < 15.0);
+}
+
+TEST_CASE("100 idle connections do not stop the server from serving the page") {
+  TempDir tmp("conns");
+  Server s({kCase, "--out", (tmp.path / "out").string()});
+  REQUIRE(s.read_line());
+  std::vector<int> socks;
+  const auto t_open = Clock::now();
+  for (int i = 0; i < 100; ++i) {
+    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(static_cast<std::uint16_t>(s.port));
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    REQUIRE(::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0);
+    if (i % 2) (void)!::write(fd, "GET / HTTP/1.1\r\n", 16);  // half a request, never finished
+    socks.push_back(fd);
+  }
+  const double open_s = std::chrono::duration<double>(Clock::now() - t_open).count();
+  MESSAGE("100 connections opened in " << open_s << " s");
+  CHECK(open_s < 2.0);  // a listen backlog of 5 (httplib's) made it 5 s: SYNs dropped and sent again after 1 s
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  const auto t0 = Clock::now();
+  auto r = s.client().Get("/?token=" + s.token);
+  const double ms = 1e3 * std::chrono::duration<double>(Clock::now() - t0).count();
+  REQUIRE(r);
+  CHECK(r->status == 200);
+  CHECK(r->body.find("<canvas") != std::string::npos);
+  MESSAGE("the page with 100 idle connections open: " << ms << " ms");
+  CHECK(ms < 2000);
+  for (int fd : socks) ::close(fd);
+  const auto t1 = Clock::now();
+  CHECK(s.stop(SIGTERM) == 0);
+  MESSAGE("stopped in " << std::chrono::duration<double>(Clock::now() - t1).count() << " s");
+}
+
+TEST_CASE("a recording: its CSV is `slidelink run` of its case, byte for byte") {
+  TempDir tmp("record");
+  const fs::path out = tmp.path / "out";
+  Server s({kCase, "--out", out.string(), "--set", "beam.end_mass=0.5"});
+  REQUIRE(s.read_line());
+  auto c = s.client();
+  REQUIRE(c.Post("/events", s.auth(), R"({"seq": 1, "size": [640, 360]})", "application/json")->status == 204);
+  REQUIRE(c.Get("/frame?after=0", s.auth())->status == 200);  // a view to record from
+  json st;
+  for (int i = 0; i < 600 && !(st = s.status()).contains("shown"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  REQUIRE(c.Post("/record", s.auth(), "", "text/plain")->status == 202);
+  for (int i = 0; i < 3000 && (st = s.status())["records"].empty(); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  REQUIRE(st["records"].size() == 1);
+  const json& rec = st["records"][0];
+  CHECK(rec["name"] == "fig07_deploy_rotate-001");
+  auto csv = c.Get("/download?id=1&kind=csv", s.auth());
+  auto cas = c.Get("/download?id=1&kind=json", s.auth());
+  auto mp4 = c.Get("/download?id=1&kind=mp4", s.auth());
+  REQUIRE((csv && cas && mp4));
+  CHECK(csv->get_header_value("Content-Disposition") == "attachment; filename=\"fig07_deploy_rotate-001.csv\"");
+  CHECK(mp4->body.substr(4, 4) == "ftyp");
+  CHECK(csv->body == slurp(out / "fig07_deploy_rotate-001.csv"));
+  const fs::path saved = tmp.path / "saved.json";
+  std::ofstream(saved) << cas->body;
+  CHECK(json::parse(cas->body)["beam"]["end_mass"] == 0.5);
+  const fs::path again = tmp.path / "again.csv";
+  REQUIRE(std::system((kBin + " run " + saved.string() + " --csv " + again.string() + " -q").c_str()) == 0);
+  CHECK(csv->body.size() > 100000);
+  CHECK(csv->body == slurp(again));
+  CHECK(c.Get("/download?id=2&kind=csv", s.auth())->status == 404);
+  CHECK(s.stop(SIGTERM) == 0);
+  CHECK(temporaries(out).empty());
+}
+
+TEST_CASE("SIGTERM in the middle of a recording leaves no temporary file") {
+  TempDir tmp("sigterm");
+  const fs::path out = tmp.path / "out";
+  Server s({kCase, "--out", out.string()});
+  REQUIRE(s.read_line());
+  auto c = s.client();
+  REQUIRE(c.Post("/events", s.auth(), R"({"seq": 1, "size": [1920, 1080]})", "application/json")->status == 204);
+  REQUIRE(c.Get("/frame?after=0", s.auth())->status == 200);
+  for (int i = 0; i < 600 && !s.status().contains("shown"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  REQUIRE(c.Post("/record", s.auth(), "", "text/plain")->status == 202);
+  bool seen = false;
+  for (int i = 0; i < 4000 && !(seen = !temporaries(out).empty()); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  REQUIRE_MESSAGE(seen, "the MP4's temporary never appeared");
+  CHECK(s.stop(SIGTERM) == 0);
+  CHECK(temporaries(out).empty());
+  for (const auto& e : fs::directory_iterator(out)) CHECK_MESSAGE(false, "left behind: " << e.path());
+}
+
+TEST_CASE("a case that does not load: exit 2 naming the key, nothing on stdout") {
+  TempDir tmp("bad");
+  const fs::path bad = tmp.path / "bad.json";
+  std::string text = slurp(kCase);
+  text.replace(text.find("\"EI\""), 4, "\"EJ\"");
+  std::ofstream(bad) << text;
+  Server s({bad.string()});
+  CHECK(!s.read_line(30));
+  CHECK(s.stdout_text.empty());
+  CHECK(s.stop(0) == 2);  // signal 0: only waits
+}
+
+}  // TEST_SUITE

@@ -1,0 +1,188 @@
+// slidelink serve's parts without a server: the input batches the page
+// sends, their cutting into ImGui frames, the token and cookie, the frame codecs.
+#include <doctest/doctest.h>
+#include <imgui.h>
+#include <turbojpeg.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <set>
+
+#include "render/png_io.hpp"
+#include "serve/codec.hpp"
+#include "serve/input.hpp"
+#include "serve/server.hpp"
+
+using namespace slidelink::serve;
+
+TEST_SUITE("serve_units") {
+
+TEST_CASE("an input batch: every event type, the size clamped to 1920x1080") {
+  std::string err;
+  const auto b = parse_batch(
+      R"({"seq": 7, "size": [2560, 1440], "ev": [["m", 10.5, 20], ["b", 0, 1, 1], ["w", 0, -1.5],
+          ["k", "Enter", 1, 0], ["k", "F13", 0], ["t", 50]]})",
+      err);
+  REQUIRE_MESSAGE(b, err);
+  CHECK(b->seq == 7);
+  CHECK(b->width == 1920);
+  CHECK(b->height == 1080);
+  REQUIRE(b->events.size() == 6);
+  CHECK(b->events[0].kind == EventKind::move);
+  CHECK(b->events[0].x == 10.5f);
+  CHECK(b->events[1].kind == EventKind::button);
+  CHECK(b->events[1].down);
+  CHECK(b->events[1].mods == 1);
+  CHECK(b->events[2].y == -1.5f);
+  CHECK(b->events[3].code == ImGuiKey_Enter);
+  CHECK(b->events[4].code == -1);  // a key ImGui does not use: kept for its modifiers only
+  CHECK(b->events[5].code == '2');
+}
+
+TEST_CASE("malformed batches are refused with a reason") {
+  const char* bad[] = {
+      "",                                      // not JSON
+      "{\"ev\": [[\"m\", 1]]}",                // a field missing
+      "[1, 2]",                                // not an object
+      "{\"seq\": -1}",                         // negative
+      "{\"unknown\": 1}",                      // an unknown key
+      "{\"ev\": [[\"m\", 1e300, 0]]}",         // out of range
+      "{\"ev\": [[\"b\", 9, 1]]}",             // no such button
+      "{\"ev\": [[\"b\", 0, 2]]}",             // down is 0 or 1
+      "{\"ev\": [[\"t\", 55296]]}",            // a lone surrogate
+      "{\"ev\": [[\"x\"]]}",                   // unknown type
+      "{\"ev\": [[\"k\", 5, 1]]}",             // key name not a string
+      "{\"size\": [0, 10]}",                   // empty view
+      "{\"ev\": {\"m\": 1}}",                  // ev not an array
+      "{\"seq\": 1",                           // truncated
+  };
+  for (const char* body : bad) {
+    std::string err;
+    CHECK_MESSAGE(!parse_batch(body, err), body);
+    CHECK_MESSAGE(!err.empty(), body);
+  }
+  std::string many = "{\"ev\": [";
+  for (std::size_t i = 0; i <= kMaxEvents; ++i) many += std::string(i ? "," : "") + "[\"m\",1,1]";
+  many += "]}";
+  std::string err;
+  CHECK(!parse_batch(many, err));
+  CHECK(err.find("more than") != std::string::npos);
+  CHECK(!parse_batch(std::string(kMaxEventBytes + 1, ' '), err));
+}
+
+TEST_CASE("key names: the editing keys and the shortcut letters, nothing else") {
+  CHECK(key_index("Tab") == ImGuiKey_Tab);
+  CHECK(key_index("ArrowLeft") == ImGuiKey_LeftArrow);
+  CHECK(key_index("Backspace") == ImGuiKey_Backspace);
+  CHECK(key_index(" ") == ImGuiKey_Space);
+  CHECK(key_index("a") == ImGuiKey_A);
+  CHECK(key_index("Z") == ImGuiKey_Z);
+  CHECK(key_index("b") == -1);
+  CHECK(key_index("Control") == -1);
+  CHECK(key_index("") == -1);
+}
+
+TEST_CASE("a press and its release land in different ImGui frames, in order") {
+  ImGuiContext* ctx = ImGui::CreateContext();
+  ImGuiIO& io = ImGui::GetIO();
+  std::string err;
+  // Move, press, drag (two moves), release, type "12", Enter down and up.
+  const auto b = parse_batch(R"({"ev": [["m", 5, 5], ["b", 0, 1], ["m", 6, 5], ["m", 9, 5], ["b", 0, 0],
+                                 ["t", 49], ["t", 50], ["k", "Enter", 1], ["k", "Enter", 0]]})",
+                             err);
+  REQUIRE(b);
+  InputState in;
+  std::size_t pos = 0;
+  std::vector<std::string> frames;
+  while (pos < b->events.size()) {
+    pos = in.take_frame(b->events, pos);
+    in.apply(io, 0.01f);
+    char f[96];
+    std::snprintf(f, sizeof f, "%g,%g %d %d %d", io.MousePos.x, io.MousePos.y, io.MouseDown[0] ? 1 : 0,
+                  io.KeysDown[ImGuiKey_Enter] ? 1 : 0, io.InputQueueCharacters.Size);
+    frames.emplace_back(f);
+    io.InputQueueCharacters.resize(0);
+  }
+  const std::vector<std::string> expected = {
+      "5,5 0 0 0",  // the hover
+      "5,5 1 0 0",  // the press where the mouse was
+      "9,5 1 0 0",  // the drag, moves coalesced
+      "9,5 0 0 0",  // the release after the drag's last move
+      "9,5 0 0 2",  // both characters at once
+      "9,5 0 1 0",  // Enter
+      "9,5 0 0 0",  // its release
+  };
+  CHECK(frames == expected);
+  CHECK(io.DeltaTime == 0.01f);
+  InputState outside;
+  const auto leave = parse_batch(R"({"ev": [["m", -1, -1]]})", err);
+  outside.take_frame(leave->events, 0);
+  outside.apply(io, 0.01f);
+  CHECK(io.MousePos.x == -FLT_MAX);
+  ImGui::DestroyContext(ctx);
+}
+
+TEST_CASE("tokens: 128 random bits as 32 hex digits, compared whole") {
+  std::set<std::string> seen;
+  for (int i = 0; i < 64; ++i) {
+    const std::string t = make_token();
+    CHECK(t.size() == 32);
+    CHECK(t.find_first_not_of("0123456789abcdef") == std::string::npos);
+    seen.insert(t);
+  }
+  CHECK(seen.size() == 64);
+  CHECK(same_token("abc", "abc"));
+  CHECK(!same_token("abc", "abd"));
+  CHECK(!same_token("abc", "abcd"));
+  CHECK(!same_token("", "a"));
+  CHECK(cookie_value("a=1; slidelink_token_80=xyz; b=2", "slidelink_token_80") == "xyz");
+  CHECK(cookie_value("slidelink_token_8080=q", "slidelink_token_80").empty());
+  CHECK(cookie_value("", "x").empty());
+}
+
+TEST_CASE("frame codecs: JPEG decodes to the picture within its loss, PNG exactly") {
+  slidelink::render::Image img(64, 48);
+  for (int y = 0; y < 48; ++y)
+    for (int x = 0; x < 64; ++x)
+      img.set(x, y, {static_cast<std::uint8_t>(x * 4), static_cast<std::uint8_t>(y * 5), 128, 255});
+  std::string jpeg;
+  FrameEncoder j(FrameCodec::jpeg, 90);
+  j.encode(img, jpeg);
+  CHECK(std::string(j.mime()) == "image/jpeg");
+  tjhandle d = tjInitDecompress();
+  int w = 0, h = 0, sub = 0, cs = 0;
+  REQUIRE(tjDecompressHeader3(d, reinterpret_cast<const unsigned char*>(jpeg.data()), jpeg.size(), &w, &h, &sub, &cs) == 0);
+  CHECK(w == 64);
+  CHECK(h == 48);
+  std::vector<unsigned char> rgb(static_cast<std::size_t>(w) * h * 3);
+  REQUIRE(tjDecompress2(d, reinterpret_cast<const unsigned char*>(jpeg.data()), jpeg.size(), rgb.data(), w, 0, h,
+                        TJPF_RGB, 0) == 0);
+  tjDestroy(d);
+  double err = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < 3; ++c)
+        err = std::max(err, std::abs(double(rgb[(y * w + x) * 3 + c]) - img.rgba[(y * w + x) * 4 + c]));
+  CHECK(err < 24);  // a smooth gradient at quality 90
+
+  std::string png;
+  FrameEncoder p(FrameCodec::png, 90);
+  p.encode(img, png);
+  const auto path = std::filesystem::temp_directory_path() / "slidelink_serve_codec.png";
+  {
+    std::FILE* f = std::fopen(path.c_str(), "wb");
+    REQUIRE(f);
+    std::fwrite(png.data(), 1, png.size(), f);
+    std::fclose(f);
+  }
+  const slidelink::render::Image back = slidelink::render::read_png(path.string());
+  std::filesystem::remove(path);
+  REQUIRE(back.width == 64);
+  bool same = true;
+  for (int y = 0; y < 48; ++y)
+    for (int x = 0; x < 64; ++x) same = same && colour_distance2(back.at(x, y), img.at(x, y)) == 0;
+  CHECK(same);
+  CHECK_THROWS(FrameEncoder(FrameCodec::jpeg, 0));
+}
+
+}  // TEST_SUITE
