@@ -6,6 +6,8 @@
 #include <GL/glext.h>
 #include <imgui.h>
 
+#include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -79,6 +81,7 @@ struct Canvas::Impl {
   GLuint program = 0, vao = 0, vbo = 0, ibo = 0, font_tex = 0;
   GLint proj_loc = -1;
   std::function<void(ImGuiIO&)> input;  // set_input()
+  std::uint64_t clear_hash = 0, drawn_hash = 0;  // this frame's clear; the last frame end_if_changed() drew
 
   void make_current() {
     if (!OSMesaMakeCurrent(osmesa, buffer.data(), GL_UNSIGNED_BYTE, width, height))
@@ -249,7 +252,11 @@ ImDrawList* Canvas::begin(Rgba bg, const float* panel, Rgba pc) {
   }
   glClearColor(bg.r / 255.0f, bg.g / 255.0f, bg.b / 255.0f, 1.0f);
   glClear(GL_COLOR_BUFFER_BIT);
+  I.clear_hash = (static_cast<std::uint64_t>(bg.r) << 16 | bg.g << 8 | bg.b) * 0x9E3779B97F4A7C15ull;
   if (panel && panel[2] > panel[0] && panel[3] > panel[1]) {
+    for (int i = 0; i < 4; ++i)
+      I.clear_hash = (I.clear_hash ^ static_cast<std::uint64_t>(std::lround(panel[i]))) * 0x100000001B3ull;
+    I.clear_hash ^= (static_cast<std::uint64_t>(pc.r) << 16 | pc.g << 8 | pc.b) << 24;
     glEnable(GL_SCISSOR_TEST);
     glScissor(static_cast<GLint>(panel[0]), static_cast<GLint>(I.height - panel[3]),
               static_cast<GLsizei>(panel[2] - panel[0]), static_cast<GLsizei>(panel[3] - panel[1]));
@@ -268,6 +275,48 @@ void Canvas::end(Image& out) {
   glFinish();  // the buffer is valid only after this
   if (out.width != I.width || out.height != I.height) out = Image(I.width, I.height);
   std::memcpy(out.rgba.data(), I.buffer.data(), I.buffer.size());
+}
+
+namespace {
+
+// 64-bit multiply-xor hash of a byte range, 8 bytes a step.
+std::uint64_t mix(std::uint64_t h, const void* data, std::size_t n) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (; n >= 8; n -= 8, p += 8) {
+    std::uint64_t w;
+    std::memcpy(&w, p, 8);
+    h = (h ^ w) * 0x100000001B3ull;
+    h ^= h >> 29;
+  }
+  for (; n > 0; --n, ++p) h = (h ^ *p) * 0x100000001B3ull;
+  return h;
+}
+
+}  // namespace
+
+bool Canvas::end_if_changed(Image& out) {
+  Impl& I = *impl_;
+  ImGui::Render();
+  const ImDrawData* dd = ImGui::GetDrawData();
+  std::uint64_t h = mix(I.clear_hash, &dd->DisplaySize, sizeof dd->DisplaySize);
+  for (int n = 0; n < dd->CmdListsCount; ++n) {
+    const ImDrawList* cl = dd->CmdLists[n];
+    h = mix(h, cl->VtxBuffer.Data, static_cast<std::size_t>(cl->VtxBuffer.Size) * sizeof(ImDrawVert));
+    h = mix(h, cl->IdxBuffer.Data, static_cast<std::size_t>(cl->IdxBuffer.Size) * sizeof(ImDrawIdx));
+    for (const ImDrawCmd& cmd : cl->CmdBuffer) {
+      h = mix(h, &cmd.ClipRect, sizeof cmd.ClipRect);
+      const std::uint64_t k[4] = {reinterpret_cast<std::uintptr_t>(cmd.TextureId), cmd.VtxOffset, cmd.IdxOffset,
+                                  cmd.ElemCount};
+      h = mix(h, k, sizeof k);
+    }
+  }
+  if (h == I.drawn_hash && out.width == I.width && out.height == I.height) return false;
+  I.drawn_hash = h;
+  I.draw(ImGui::GetDrawData());
+  glFinish();
+  if (out.width != I.width || out.height != I.height) out = Image(I.width, I.height);
+  std::memcpy(out.rgba.data(), I.buffer.data(), I.buffer.size());
+  return true;
 }
 
 void Canvas::discard() { ImGui::EndFrame(); }

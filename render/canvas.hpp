@@ -48,6 +48,10 @@ class Canvas {
   // Rasterises the frame and copies it into `out` (resized if needed). Alpha
   // is not meaningful (the writers use RGB only).
   void end(Image& out);
+  // end(), but only when the frame's draw data (and clear colours) differ
+  // from the last one this drew: false, and `out` left as it was, when they
+  // do not. A frame after input often draws the same (slidelink serve).
+  bool end_if_changed(Image& out);
   // Ends a frame begun with begin() without rasterising it: ImGui still takes
   // its input (a click's press and release need a frame each).
   void discard();

@@ -2,7 +2,7 @@
 
 namespace slidelink::serve {
 
-// One request for a frame is always open (GET frame?after=SEQ: the server
+// A request for a frame is always open (GET frame?after=SEQ: the server
 // answers when a newer one exists); input goes in batches, one POST in
 // flight at a time, moves coalesced. window.slidelink exposes the counters
 // the browser test reads (latencies: input event to the frame that shows it).
@@ -10,18 +10,19 @@ const char* const kPageHtml = R"HTML(<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>slidelink serve</title>
 <style>
 html, body { margin: 0; height: 100%; background: #16191f; color: #c8ccd4; font: 13px sans-serif; overflow: hidden; }
-#screen { display: block; outline: none; }
+#view { outline: none; overflow: hidden; }
+#screen { display: block; width: 100%; height: 100%; pointer-events: none; user-select: none; }
 #bar { position: fixed; left: 0; right: 0; bottom: 0; height: 24px; line-height: 24px; padding: 0 8px;
        background: #1e222a; white-space: nowrap; overflow: hidden; }
 #bar a { color: #4fd1c5; margin-left: 10px; }
 #info { color: #8a909c; }
 </style></head>
-<body><canvas id="screen" tabindex="0" width="1280" height="720"></canvas>
+<body><div id="view" tabindex="0"><img id="screen" alt=""></div>
 <div id="bar"><span id="info">connecting</span><span id="downloads"></span></div>
 <script>
 "use strict";
 const BAR = 24, MAXW = 1920, MAXH = 1080;
-const cv = document.getElementById("screen"), ctx = cv.getContext("2d");
+const cv = document.getElementById("view");  // takes the input; shows the newest frame, an <img>
 const info = document.getElementById("info"), downloads = document.getElementById("downloads");
 const S = window.slidelink = { seq: 0, ack: -1, inputSeq: 0, sentAt: new Map(), latencies: [], unchanged: 0,
                                frames: 0, time: NaN, run: 0, records: 0, status: null, frameLog: [], failed: "" };
@@ -60,10 +61,11 @@ async function flush() {
 const sleep = ms => new Promise(r => setTimeout(r, ms));
 function fail(msg) { S.failed = msg; info.textContent = msg; }
 
-// Frame pixels of a mouse event (the canvas shows the frame at its own size when it fits).
+// Frame pixels of a mouse event (the view shows the frame at its own size when it fits).
 function pos(e) {
-  const r = cv.getBoundingClientRect();
-  return [(e.clientX - r.left) * cv.width / r.width, (e.clientY - r.top) * cv.height / r.height];
+  const r = cv.getBoundingClientRect(), img = document.getElementById("screen");
+  const fw = img.naturalWidth || r.width, fh = img.naturalHeight || r.height;
+  return [(e.clientX - r.left) * fw / r.width, (e.clientY - r.top) * fh / r.height];
 }
 function mods(e) { return (e.ctrlKey ? 1 : 0) | (e.shiftKey ? 2 : 0) | (e.altKey ? 4 : 0) | (e.metaKey ? 8 : 0); }
 cv.addEventListener("mousemove", e => push(["m", ...pos(e)], e.timeStamp));
@@ -110,27 +112,42 @@ async function refreshStatus() {
   } catch (e) {}
 }
 
+// The next frame is asked for before this one is decoded: the server draws
+// frame n + 1 while the browser decodes frame n.
+function poll() {
+  return fetch("frame?after=" + S.seq + (S.ack >= 0 ? "&ack=" + S.ack : ""), { cache: "no-store" })
+    .then(r => r, () => null);
+}
 async function frames() {
+  let pending = poll();
   for (;;) {
-    let r;
-    try { r = await fetch("frame?after=" + S.seq + (S.ack >= 0 ? "&ack=" + S.ack : ""), { cache: "no-store" }); }
-    catch (e) { info.textContent = "disconnected, retrying"; await sleep(1000); continue; }
+    const r = await pending;
+    if (!r) { info.textContent = "disconnected, retrying"; await sleep(1000); pending = poll(); continue; }
     if (r.status === 403) return fail("the server refused the token (reload with the URL it printed)");
     const input = +r.headers.get("X-Input");
     const now0 = performance.now();
     if (r.status === 204) {  // input taken that changed nothing on screen
       for (const s of [...S.sentAt.keys()]) if (s <= input) { S.sentAt.delete(s); S.unchanged++; }
       S.ack = input;
+      pending = poll();
       continue;
     }
-    if (r.status !== 200) { await sleep(500); continue; }
-    const blob = await r.blob();
-    const bmp = await createImageBitmap(blob);
-    if (cv.width !== bmp.width || cv.height !== bmp.height) { cv.width = bmp.width; cv.height = bmp.height; }
-    ctx.drawImage(bmp, 0, 0);
-    bmp.close();
+    if (r.status !== 200) { await sleep(500); pending = poll(); continue; }
+    let blob;
+    try { blob = await r.blob(); } catch (e) { pending = poll(); continue; }
+    const seq = +r.headers.get("X-Seq");
+    S.seq = Math.max(S.seq, seq); S.ack = input;
+    pending = poll();
+    // Decoded off the page, then swapped in: an <img>'s decode() took 24 ms
+    // where createImageBitmap + drawImage took 43 in headless Chromium (docs/serve.md).
+    const url = URL.createObjectURL(blob), img = new Image();
+    img.id = "screen"; img.alt = ""; img.src = url;
+    try { await img.decode(); } catch (e) { URL.revokeObjectURL(url); continue; }
+    const old = document.getElementById("screen");
+    old.replaceWith(img);
+    if (old.src.startsWith("blob:")) URL.revokeObjectURL(old.src);
     const now = performance.now();
-    S.seq = +r.headers.get("X-Seq"); S.ack = input; S.frames++;
+    S.frames++;
     S.time = +r.headers.get("X-Time");
     cv.style.cursor = r.headers.get("X-Cursor") || "default";
     const cost = (r.headers.get("X-Cost-Ms") || "0/0").split("/").map(Number);
@@ -139,7 +156,7 @@ async function frames() {
     for (const s of [...S.sentAt.keys()]) if (s <= input) { S.latencies.push(now - S.sentAt.get(s)); S.sentAt.delete(s); }
     const run = +r.headers.get("X-Run"), recs = +r.headers.get("X-Records");
     if (run !== S.run || recs !== S.records || !S.status) { S.run = run; S.records = recs; refreshStatus(); }
-    info.textContent = "t = " + S.time.toFixed(3) + " s, run " + run + ", frame " + S.seq;
+    info.textContent = "t = " + S.time.toFixed(3) + " s, run " + run + ", frame " + seq;
   }
 }
 layout();

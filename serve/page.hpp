@@ -1,5 +1,5 @@
 #pragma once
-// The page slidelink serve sends: a canvas that shows the frames and sends
+// The page slidelink serve sends: a view that shows the frames and sends
 // the mouse and keys back, and a line of downloads. No other file is served.
 
 namespace slidelink::serve {

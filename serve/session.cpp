@@ -292,7 +292,7 @@ struct Session::Impl {
 
   // One ImGui frame of the view: the controls, then the scene at the time
   // they leave. Rasterised into img when `raster`, else only stepped.
-  void ui_frame(bool raster) {
+  bool ui_frame(bool raster) {
     if (scene)
       scene->begin_frame(*canvas);
     else
@@ -304,15 +304,12 @@ struct Session::Impl {
       canvas->discard();
       throw;
     }
-    {
-      std::lock_guard lk(mu);
-      ++counters.imgui_frames;
-      if (raster) ++counters.renders;
-    }
-    if (raster)
-      canvas->end(img);
-    else
-      canvas->discard();
+    // Rasterised only when its draw data differs from the last one drawn.
+    const bool drew = raster ? canvas->end_if_changed(img) : (canvas->discard(), false);
+    std::lock_guard lk(mu);
+    ++counters.imgui_frames;
+    if (drew) ++counters.renders;
+    return drew;
   }
 
   void ui_body() {
@@ -548,11 +545,11 @@ struct Session::Impl {
         if (had_input) settle = 2, dirty = true;
         if (watched && (dirty || settle > 0)) {
           const auto t_render = Clock::now();
-          ui_frame(true);
+          const bool drew = ui_frame(true);
           last_paint = Clock::now();
           render_ms = 1e3 * seconds(last_paint - t_render);
-          const bool changed = sent.rgba.size() != img.rgba.size() ||
-                               std::memcmp(sent.rgba.data(), img.rgba.data(), img.rgba.size()) != 0;
+          const bool changed = drew && (sent.rgba.size() != img.rgba.size() ||
+                                        std::memcmp(sent.rgba.data(), img.rgba.data(), img.rgba.size()) != 0);
           settle = changed && settle > 0 ? settle - 1 : 0;
           publish(changed);
           dirty = false;

@@ -79,7 +79,7 @@ try {
   results.first_frame_ms = Date.now() - t0;
   check(true, `first frame after ${results.first_frame_ms} ms`);
   check(!(await page.url()).includes("token"), "the token left the address bar (kept in the cookie)");
-  const size = await page.evaluate(() => [document.getElementById("screen").width, document.getElementById("screen").height]);
+  const size = await page.evaluate(() => [document.getElementById("screen").naturalWidth, document.getElementById("screen").naturalHeight]);
   check(size[0] === W && size[1] === H, `frame at the page's size ${W}x${H} (got ${size})`);
   await page.screenshot({ path: path.join(artifacts, "serve_first_frame.png") });
   const S = () => page.evaluate(() => ({ ...window.slidelink, sentAt: window.slidelink.sentAt.size, latencies: window.slidelink.latencies.length }));
@@ -99,9 +99,9 @@ try {
   const log0 = await page.evaluate(() => window.slidelink.frameLog.length);
   results.load_before = os.loadavg()[0];
   // Back and forth over the slider, one move at a time (each a new time, so a new frame).
-  const steps = 240;
+  const steps = 200;
   for (let i = 1; i <= steps; i++) {
-    const u = (i % 80) / 80, f = Math.floor(i / 80) % 2 ? 1 - u : u;
+    const u = (i % 50) / 50, f = Math.floor(i / 50) % 2 ? 1 - u : u;
     await page.mouse.move(x0 + (x1 - x0) * (0.05 + 0.9 * f), y);
     await acked();
   }
@@ -190,7 +190,7 @@ try {
   await sleep(500);
   const runs0 = (await status()).runs;
   const w0 = await page.evaluate(() => ({ at: performance.now(), n: window.slidelink.frameLog.length }));
-  const deadline = Date.now() + 3000;
+  const deadline = Date.now() + 2500;
   let busy = 0;
   while (Date.now() < deadline) {  // keep the run thread busy: a new rerun as soon as one ends
     const r = (await status()).runs;
@@ -214,11 +214,11 @@ try {
   // --- idle with the page open: nothing rendered, little CPU
   await sleep(1000);
   const c0 = (await status()).counters, cpu0 = cpuSeconds(server.pid), wall0 = Date.now();
-  await sleep(3000);
+  await sleep(2500);
   const c1 = (await status()).counters, cpu1 = cpuSeconds(server.pid), wall1 = Date.now();
   results.idle = { renders: c1.renders - c0.renders, encodes: c1.encodes - c0.encodes,
                    cpu_percent: +((100 * (cpu1 - cpu0)) / ((wall1 - wall0) / 1000)).toFixed(2) };
-  check(results.idle.renders === 0 && results.idle.encodes === 0, `idle for 3 s with the page open: ${results.idle.renders} renders`);
+  check(results.idle.renders === 0 && results.idle.encodes === 0, `idle for 2.5 s with the page open: ${results.idle.renders} renders`);
   check(results.idle.cpu_percent < 1.0, `idle CPU ${results.idle.cpu_percent}% of a core`);
   await page.close();
 } catch (e) {

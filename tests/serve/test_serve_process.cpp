@@ -201,7 +201,7 @@ TEST_CASE("one line on stdout, the token on every request then in a cookie, SIGI
   auto page = c.Get("/?token=" + s.token);
   REQUIRE(page);
   CHECK(page->status == 200);
-  CHECK(page->body.find("<canvas") != std::string::npos);
+  CHECK(page->body.find("id=\"screen\"") != std::string::npos);
   const std::string set_cookie = page->get_header_value("Set-Cookie");
   CHECK(set_cookie.find("slidelink_token_" + std::to_string(s.port) + "=" + s.token) == 0);
   CHECK(set_cookie.find("HttpOnly") != std::string::npos);
@@ -319,7 +319,7 @@ TEST_CASE("100 idle connections do not stop the server from serving the page") {
   const double ms = 1e3 * std::chrono::duration<double>(Clock::now() - t0).count();
   REQUIRE(r);
   CHECK(r->status == 200);
-  CHECK(r->body.find("<canvas") != std::string::npos);
+  CHECK(r->body.find("id=\"screen\"") != std::string::npos);
   MESSAGE("the page with 100 idle connections open: " << ms << " ms");
   CHECK(ms < 2000);
   for (int fd : socks) ::close(fd);
