@@ -25,7 +25,10 @@ const BAR = 24, MAXW = 1920, MAXH = 1080;
 const cv = document.getElementById("view");  // takes the input; shows the newest frame, an <img>
 const info = document.getElementById("info"), downloads = document.getElementById("downloads");
 const S = window.slidelink = { seq: 0, ack: -1, inputSeq: 0, sentAt: new Map(), latencies: [], unchanged: 0,
-                               frames: 0, time: NaN, run: 0, records: 0, status: null, frameLog: [], failed: "" };
+                               frames: 0, time: NaN, run: 0, records: 0, status: null, frameLog: [], failed: "",
+                               postErrors: 0, rejected: 0 };
+const DRAW_PARAM = new URLSearchParams(location.search).get("draw");
+const AHEAD_PARAM = new URLSearchParams(location.search).get("ahead");
 history.replaceState(null, "", location.pathname);  // the token lives in the cookie from here on
 
 let queue = [], inflight = false, sizeSent = "";
@@ -54,7 +57,10 @@ async function flush() {
   try {
     const r = await fetch("events", { method: "POST", body: JSON.stringify(body), headers: { "Content-Type": "application/json" } });
     if (r.status === 403) fail("the server refused the token (reload with the URL it printed)");
-  } catch (e) { sizeSent = ""; await sleep(300); }
+    else if (r.status !== 204) S.rejected++;
+  } catch (e) {  // not delivered (a kept-alive connection the server had closed): sent again, not lost
+    S.postErrors++; queue = body.ev.concat(queue); sizeSent = ""; await sleep(50);
+  }
   inflight = false;
   if (queue.length || viewSize().join("x") !== sizeSent) flush();
 }
@@ -64,7 +70,7 @@ function fail(msg) { S.failed = msg; info.textContent = msg; }
 // Frame pixels of a mouse event (the view shows the frame at its own size when it fits).
 function pos(e) {
   const r = cv.getBoundingClientRect(), img = document.getElementById("screen");
-  const fw = img.naturalWidth || r.width, fh = img.naturalHeight || r.height;
+  const fw = img.naturalWidth || img.width || r.width, fh = img.naturalHeight || img.height || r.height;
   return [(e.clientX - r.left) * fw / r.width, (e.clientY - r.top) * fh / r.height];
 }
 function mods(e) { return (e.ctrlKey ? 1 : 0) | (e.shiftKey ? 2 : 0) | (e.altKey ? 4 : 0) | (e.metaKey ? 8 : 0); }
@@ -112,8 +118,33 @@ async function refreshStatus() {
   } catch (e) {}
 }
 
-// The next frame is asked for before this one is decoded: the server draws
-// frame n + 1 while the browser decodes frame n.
+// A frame on screen: drawn on a canvas from createImageBitmap (?draw=bitmap)
+// or decoded by an <img> off the page and swapped in (?draw=img), the
+// default by the measurement in docs/serve.md.
+const DRAW = DRAW_PARAM === "img" ? "img" : "bitmap";
+// ?ahead=1: ask for the next frame before this one is shown; the same latency
+// and no more fps in alternated runs (docs/serve.md), so off by default.
+const AHEAD = AHEAD_PARAM === "1";
+async function show(blob) {
+  if (DRAW === "bitmap") {
+    let c = document.getElementById("screen");
+    if (c.tagName !== "CANVAS") { const n = document.createElement("canvas"); n.id = "screen"; c.replaceWith(n); c = n; }
+    const bmp = await createImageBitmap(blob).catch(() => null);
+    if (!bmp) return false;
+    if (c.width !== bmp.width || c.height !== bmp.height) { c.width = bmp.width; c.height = bmp.height; }
+    c.getContext("2d").drawImage(bmp, 0, 0);
+    bmp.close();
+    return true;
+  }
+  const url = URL.createObjectURL(blob), img = new Image();
+  img.id = "screen"; img.alt = ""; img.src = url;
+  try { await img.decode(); } catch (e) { URL.revokeObjectURL(url); return false; }
+  const old = document.getElementById("screen");
+  old.replaceWith(img);
+  if (old.src && old.src.startsWith("blob:")) URL.revokeObjectURL(old.src);
+  return true;
+}
+
 function poll() {
   return fetch("frame?after=" + S.seq + (S.ack >= 0 ? "&ack=" + S.ack : ""), { cache: "no-store" })
     .then(r => r, () => null);
@@ -137,15 +168,10 @@ async function frames() {
     try { blob = await r.blob(); } catch (e) { pending = poll(); continue; }
     const seq = +r.headers.get("X-Seq");
     S.seq = Math.max(S.seq, seq); S.ack = input;
-    pending = poll();
-    // Decoded off the page, then swapped in: an <img>'s decode() took 24 ms
-    // where createImageBitmap + drawImage took 43 in headless Chromium (docs/serve.md).
-    const url = URL.createObjectURL(blob), img = new Image();
-    img.id = "screen"; img.alt = ""; img.src = url;
-    try { await img.decode(); } catch (e) { URL.revokeObjectURL(url); continue; }
-    const old = document.getElementById("screen");
-    old.replaceWith(img);
-    if (old.src.startsWith("blob:")) URL.revokeObjectURL(old.src);
+    if (AHEAD) pending = poll();
+    const shown = await show(blob);
+    if (!AHEAD) pending = poll();
+    if (!shown) continue;
     const now = performance.now();
     S.frames++;
     S.time = +r.headers.get("X-Time");

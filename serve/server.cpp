@@ -223,7 +223,10 @@ int serve_main(const app::ServeArgs& a) {
   svr.Post("/events", [&](const httplib::Request& req, httplib::Response& res) {
     std::string err;
     std::optional<InputBatch> b = parse_batch(req.body, err);
-    if (!b) return plain(res, 400, "400 Bad Request: " + err);
+    if (!b) {
+      std::fprintf(stderr, "slidelink serve: events refused (400): %s\n", err.c_str());
+      return plain(res, 400, "400 Bad Request: " + err);
+    }
     session.push(std::move(*b));
     res.status = 204;
   });

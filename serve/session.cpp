@@ -532,6 +532,10 @@ struct Session::Impl {
           input_taken = batches[b].seq;
           had_input = true;
         }
+        // The last step gets its ImGui frame now even when no page waits for a
+        // picture: the next batch's first step would overwrite it (an Enter
+        // pressed in one batch and released in the next was lost).
+        if (had_input && !watched) ui_frame(false);
         const auto now = Clock::now();
         if (animating && !ps.scrubbing) {  // playback: simulated time follows the wall clock
           const double T = shown->record->model.duration;

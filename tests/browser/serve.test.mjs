@@ -73,13 +73,15 @@ try {
   page = await browser.newPage();
   page.on("pageerror", e => check(false, "page error: " + e.message));
   const t0 = Date.now();
-  await page.goto(base + "?token=" + token);
+  await page.goto(base + "?token=" + token + (process.env.SERVE_DRAW ? "&draw=" + process.env.SERVE_DRAW : "") +
+                  (process.env.SERVE_AHEAD ? "&ahead=" + process.env.SERVE_AHEAD : ""));
   await page.waitForFunction(() => window.slidelink.frames > 0 && window.slidelink.status && window.slidelink.status.layout &&
                                    window.slidelink.status.layout.time, { timeout: 30000 });
   results.first_frame_ms = Date.now() - t0;
   check(true, `first frame after ${results.first_frame_ms} ms`);
   check(!(await page.url()).includes("token"), "the token left the address bar (kept in the cookie)");
-  const size = await page.evaluate(() => [document.getElementById("screen").naturalWidth, document.getElementById("screen").naturalHeight]);
+  const size = await page.evaluate(() => [document.getElementById("screen").naturalWidth || document.getElementById("screen").width,
+                                             document.getElementById("screen").naturalHeight || document.getElementById("screen").height]);
   check(size[0] === W && size[1] === H, `frame at the page's size ${W}x${H} (got ${size})`);
   await page.screenshot({ path: path.join(artifacts, "serve_first_frame.png") });
   const S = () => page.evaluate(() => ({ ...window.slidelink, sentAt: window.slidelink.sentAt.size, latencies: window.slidelink.latencies.length }));
@@ -224,7 +226,10 @@ try {
 } catch (e) {
   check(false, "exception: " + (e.stack || e));
   if (page) await page.screenshot({ path: path.join(artifacts, "serve_failure.png") }).catch(() => {});
-  console.log("     status at the failure: " + JSON.stringify(await status().catch(() => ({}))).slice(0, 1500));
+  console.log("     status at the failure: " + JSON.stringify(await status().catch(() => ({}))).slice(0, 600));
+  if (page) console.log("     page: " + JSON.stringify(await page.evaluate(() => ({ postErrors: window.slidelink.postErrors,
+    rejected: window.slidelink.rejected, pending: window.slidelink.sentAt.size, inputSeq: window.slidelink.inputSeq,
+    ack: window.slidelink.ack }))).catch(() => ({})));
 } finally {
   await browser.close();
 }

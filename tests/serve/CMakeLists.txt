@@ -14,5 +14,7 @@ target_compile_definitions(test_serve PRIVATE SLIDELINK_SOURCE_DIR="${PROJECT_SO
   SLIDELINK_BINARY="$<TARGET_FILE:slidelink>")
 add_dependencies(test_serve slidelink slidelink_draw)
 # One ctest entry per case: the process cases each start a server, ctest -j spreads them.
+# One variable only: a ';' in ENVIRONMENT splits doctest_discover_tests' PROPERTIES.
+# The server processes end with OSMesa's never-freed globals (tests/render/lsan.supp).
 doctest_discover_tests(test_serve PROPERTIES TIMEOUT 120
-  ENVIRONMENT "TMPDIR=${CMAKE_CURRENT_BINARY_DIR};LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/render/lsan.supp:print_suppressions=0")
+  ENVIRONMENT "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/render/lsan.supp:print_suppressions=0")

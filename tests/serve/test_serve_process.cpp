@@ -16,7 +16,6 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -101,11 +100,18 @@ struct Server {
       if (n <= 0) break;
       stdout_text.append(buf, static_cast<std::size_t>(n));
     }
-    std::smatch m;
-    static const std::regex re("^serving http://127\\.0\\.0\\.1:(\\d+)/\\?token=([0-9a-f]{32})\n");
-    if (!std::regex_search(stdout_text, m, re)) return false;
-    port = std::stoi(m[1]);
-    token = m[2];
+    // "serving http://127.0.0.1:PORT/?token=<32 hex>\n" (no std::regex: GCC 12 warns inside it under ASan)
+    const std::string head = "serving http://127.0.0.1:", mid = "/?token=";
+    const std::size_t eol = stdout_text.find('\n');
+    if (stdout_text.rfind(head, 0) != 0 || eol == std::string::npos) return false;
+    const std::size_t m = stdout_text.find(mid, head.size());
+    if (m == std::string::npos || m == head.size() || m > eol) return false;
+    const std::string digits = stdout_text.substr(head.size(), m - head.size());
+    const std::string tok = stdout_text.substr(m + mid.size(), eol - m - mid.size());
+    if (digits.find_first_not_of("0123456789") != std::string::npos || digits.size() > 5) return false;
+    if (tok.size() != 32 || tok.find_first_not_of("0123456789abcdef") != std::string::npos) return false;
+    port = std::stoi(digits);
+    token = tok;
     url = "http://127.0.0.1:" + std::to_string(port) + "/?token=" + token;
     return true;
   }
