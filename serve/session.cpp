@@ -557,9 +557,11 @@ struct Session::Impl {
           settle = changed && settle > 0 ? settle - 1 : 0;
           publish(changed);
           dirty = false;
-        } else if (had_input) {
+        } else if (had_input || done || want_rerun || want_record) {  // no picture, but GET /status sees it
+          json snap = status_json();
           std::lock_guard g(mu);
           acked_input = input_taken;
+          snapshot = std::move(snap);
           frame_cv.notify_all();
         }
         if (job) {
@@ -642,12 +644,11 @@ void Session::rerun() {
   I.wake.notify_all();
 }
 
-bool Session::record() {
+void Session::record() {
   Impl& I = *impl_;
   std::lock_guard lk(I.mu);
   I.record_request = true;
   I.wake.notify_all();
-  return true;
 }
 
 std::optional<Download> Session::download(int id, const std::string& kind) const {

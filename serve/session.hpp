@@ -74,7 +74,7 @@ class Session {
   FrameWait wait_frame(std::uint64_t after_frame, std::uint64_t after_input, std::chrono::milliseconds timeout);
   nlohmann::json status() const;
   void rerun();   // reruns the case as edited
-  bool record();  // records the run shown; false without one or while recording
+  void record();  // records the run shown (nothing without one, or while one records)
   std::optional<Download> download(int id, const std::string& kind) const;
   Counters counters() const;
   void stop();    // idempotent; wakes every waiter

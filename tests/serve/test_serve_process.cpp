@@ -369,6 +369,41 @@ TEST_CASE("a recording: its CSV is `slidelink run` of its case, byte for byte") 
   CHECK(temporaries(out).empty());
 }
 
+TEST_CASE("the panel by events alone: click the end mass, type 2, Enter in batches of their own, a rerun") {
+  TempDir tmp("panel");
+  Server s({kCase, "--out", (tmp.path / "out").string()});
+  REQUIRE(s.read_line());
+  auto c = s.client();
+  REQUIRE(c.Post("/events", s.auth(), R"({"seq": 1, "size": [1280, 720]})", "application/json")->status == 204);
+  REQUIRE(c.Get("/frame?after=0", s.auth())->status == 200);
+  json st;
+  for (int i = 0; i < 600 && !(st = s.status()).contains("shown"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  for (int i = 0; i < 600 && !(st = s.status())["layout"].contains("end_mass"); ++i) {
+    c.Get("/frame?after=" + st["frame"].dump() + "&ack=0", s.auth());
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  REQUIRE(st["layout"].contains("end_mass"));
+  const json r = st["layout"]["end_mass"];
+  const double x = r[0].get<double>() + 30, y = 0.5 * (r[1].get<double>() + r[3].get<double>());
+  CHECK(st["shown"]["end_mass"] == 0.0);
+  // Nobody waits for a frame: each batch is taken on its own, the press of
+  // Enter in one and its release in the next (it was lost so).
+  int seq = 1;
+  for (const std::string& ev : {"[\"m\", " + std::to_string(x) + ", " + std::to_string(y) + "]", std::string("[\"b\", 0, 1, 0]"),
+                               std::string("[\"b\", 0, 0, 0]"), std::string("[\"t\", 50]"),
+                               std::string("[\"k\", \"Enter\", 1, 0]"), std::string("[\"k\", \"Enter\", 0, 0]")}) {
+    const std::string body = "{\"seq\": " + std::to_string(++seq) + ", \"ev\": [" + ev + "]}";
+    REQUIRE(c.Post("/events", s.auth(), body, "application/json")->status == 204);
+    std::this_thread::sleep_for(std::chrono::milliseconds(150));
+  }
+  for (int i = 0; i < 1500 && !((st = s.status())["shown"]["end_mass"] == 2.0); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  CHECK(st["shown"]["end_mass"] == 2.0);
+  CHECK(st["runs"] >= 2);
+  CHECK(st["draft"]["beam"]["end_mass"] == 2.0);
+  CHECK(s.stop(SIGTERM) == 0);
+}
+
 TEST_CASE("SIGTERM in the middle of a recording leaves no temporary file") {
   TempDir tmp("sigterm");
   const fs::path out = tmp.path / "out";
