@@ -571,6 +571,9 @@ struct Session::Impl {
       } catch (const std::exception& e) {  // GL or encoder trouble: shown, never fatal
         scene_error = std::string("render: ") + e.what();
         dirty = false;
+        json snap = status_json();
+        std::lock_guard g(mu);
+        snapshot = std::move(snap);
       }
       lk.lock();
     }

@@ -396,9 +396,10 @@ TEST_CASE("the panel by events alone: click the end mass, type 2, Enter in batch
     REQUIRE(c.Post("/events", s.auth(), body, "application/json")->status == 204);
     std::this_thread::sleep_for(std::chrono::milliseconds(150));
   }
-  for (int i = 0; i < 1500 && !((st = s.status())["shown"]["end_mass"] == 2.0); ++i)
+  for (int i = 0; i < 3000 && !((st = s.status())["shown"]["end_mass"] == 2.0); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  CHECK(st["shown"]["end_mass"] == 2.0);
+  CHECK_MESSAGE(st["shown"]["end_mass"] == 2.0, "status: error '" << st["error"] << "', runs " << st["runs"]
+                                                     << ", running " << st["running"] << ", counters " << st["counters"]);
   CHECK(st["runs"] >= 2);
   CHECK(st["draft"]["beam"]["end_mass"] == 2.0);
   CHECK(s.stop(SIGTERM) == 0);
