@@ -399,7 +399,8 @@ TEST_CASE("the panel by events alone: click the end mass, type 2, Enter in batch
   for (int i = 0; i < 3000 && !((st = s.status())["shown"]["end_mass"] == 2.0); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   CHECK_MESSAGE(st["shown"]["end_mass"] == 2.0, "status: error '" << st["error"] << "', runs " << st["runs"]
-                                                     << ", running " << st["running"] << ", counters " << st["counters"]);
+                                                     << ", running " << st["running"] << ", counters " << st["counters"]
+                                                     << ", shown " << st["shown"] << ", draft beam " << st["draft"]["beam"]);
   CHECK(st["runs"] >= 2);
   CHECK(st["draft"]["beam"]["end_mass"] == 2.0);
   CHECK(s.stop(SIGTERM) == 0);
