@@ -503,6 +503,7 @@ struct Session::Impl {
       const bool watched = demand();
       lk.unlock();
 
+      const bool got_run = done != nullptr;  // done is moved into shown below
       try {
         ensure_canvas(w, h);
         if (done) {
@@ -557,7 +558,7 @@ struct Session::Impl {
           settle = changed && settle > 0 ? settle - 1 : 0;
           publish(changed);
           dirty = false;
-        } else if (had_input || done || want_rerun || want_record) {  // no picture, but GET /status sees it
+        } else if (had_input || got_run || want_rerun || want_record) {  // no picture, but GET /status sees it
           json snap = status_json();
           std::lock_guard g(mu);
           acked_input = input_taken;
