@@ -12,6 +12,7 @@
 #include "core/kinematics.hpp"
 #include "core/mesh.hpp"
 #include "core/model.hpp"
+#include "core/simulate.hpp"
 
 namespace slidelink::render {
 
@@ -35,7 +36,10 @@ struct RunRecord {
 
 // Simulates once with sample_interval = `interval` (never forcing the step
 // size); a failed run comes back with ok == false and the frames so far.
-// `on_frame(frames recorded)` after each frame (a progress line).
-RunRecord record_run(const Model& m, double interval, const std::function<void(std::size_t frames)>& on_frame = {});
+// `on_frame(frames recorded)` after each frame (a progress line); `also`,
+// when given, sees every sample after its frame is stored (slidelink serve:
+// the CSV rows and the progress of the same run).
+RunRecord record_run(const Model& m, double interval, const std::function<void(std::size_t frames)>& on_frame = {},
+                     const Observer& also = {});
 
 }  // namespace slidelink::render

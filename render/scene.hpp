@@ -44,6 +44,7 @@ struct SceneOptions {
   std::vector<std::size_t> ghosts;  // frames drawn faint under the current one (start and end positions)
   // Called once the scene is drawn, before the overlay (labels of a figure).
   std::function<void(ImDrawList*, const SceneRenderer&, std::size_t k)> annotate;
+  float reserve_right = 0.0f;  // [px] kept clear at the right edge (slidelink serve's controls)
 };
 
 // Body font size that suits a frame height. [px]
@@ -55,6 +56,11 @@ class SceneRenderer {
 
   // Draws frame k of the record on `canvas` (same size as given above) into `out`.
   void draw(Canvas& canvas, std::size_t k, Image& out) const;
+  // draw() in two halves, so that a caller can add ImGui windows (slidelink
+  // serve's controls) that decide k before the scene is drawn:
+  // begin_frame(canvas); ...windows...; compose(canvas, k); canvas.end(out).
+  void begin_frame(Canvas& canvas) const;
+  void compose(Canvas& canvas, std::size_t k) const;
 
   double magnify() const { return magnify_; }
   std::size_t frames() const { return run_.frames.size(); }
