@@ -60,21 +60,42 @@ class RadauIIA final : public Integrator {
     return {};
   }
 
+  // With free joints (core/radau_coupled.hpp) a step whose Newton sweeps
+  // do not converge is retried at half size (RADAU5's rule), and the
+  // estimate runs on the bordered operators with F0 = M_c a0.
   StepOutcome step(State& s) override {
     if (N_ == 0) {
       pass_empty_segment(s);
       return {};
     }
-    if (m_.free_joints) return coupled_step(s);
+    const bool coupled = m_.free_joints > 0;
     for (;;) {
       double h = 0.0;
-      if (std::string why = trial_step(h_, h); !why.empty()) return {false, why};
+      if (std::string why = trial_step(h_, h); !why.empty()) {
+        if (newton_failed_) why += " after the coupled Newton iteration failed to converge";
+        return {false, why};
+      }
       const BlockShifts<S> shifts(tb_, h);
       const radau::StepStart start{t_, h, q0_.data(), v0_.data(), a0_.data(), dense_.a_start(), h_last_};
-      if (!stages_.solve(dyn_, shifts, start, stats_)) return {false, "singular stage matrix (radau)"};
-      set_step_end(h);
-      const double err =
-          control_.estimate(dyn_, stages_, tb_, h, shifts.mu0, {q0_.data(), v0_.data(), r0_.data(), q1_.data()});
+      const radau::StepEnds ends{q0_.data(), v0_.data(), r0_.data(), q1_.data()};
+      double err = 0.0;
+      if (coupled) {
+        if (!stages_.solve_coupled(dyn_, shifts, start, stats_)) {
+          ++stats_.rejected;
+          newton_failed_ = true;
+          h_ = 0.5 * h;
+          continue;
+        }
+        newton_failed_ = false;
+        set_step_end(h);
+        const radau::CoupledOps<S> ops{dyn_.system(), stages_.border(), stages_.real_block(), shifts.mu0};
+        ops.mass(a0_.data(), r0_.data());
+        err = control_.estimate(ops, stages_, tb_, h, shifts.mu0, ends, N_);
+      } else {
+        if (!stages_.solve(dyn_, shifts, start, stats_)) return {false, "singular stage matrix (radau)"};
+        set_step_end(h);
+        err = control_.estimate(dyn_, stages_, tb_, h, shifts.mu0, ends);
+      }
       const double h_next = control_.next_step(h, err);
       if (err > 1.0) {
         ++stats_.rejected;
@@ -84,7 +105,7 @@ class RadauIIA final : public Integrator {
       dense_.keep_start(q0_.data(), v0_.data(), a0_.data(), N_);
       q0_.head(N_) = q1_.head(N_), v0_.head(N_) = v1_.head(N_), a0_.head(N_) = a1_.head(N_);
       stages_.accept();
-      dyn_.residual(q0_.data(), v0_.data(), r0_.data());  // F0 of the next step (last assembly: the step end)
+      if (!coupled) dyn_.residual(q0_.data(), v0_.data(), r0_.data());  // F0 of the next step (last assembly: the step end)
       // A step cut short by the segment end may shrink the proposal, not grow it.
       if (h >= h_ || h_next < h_) h_ = h_next;
       accept_step(step_end(h), h, q0_.data(), v0_.data(), s);
@@ -100,44 +121,6 @@ class RadauIIA final : public Integrator {
   }
 
  private:
-  // With free joints (core/radau_coupled.hpp): a step whose Newton sweeps
-  // do not converge is retried at half size (RADAU5's rule), and the
-  // estimate runs on the bordered operators with F0 = M_c a0.
-  StepOutcome coupled_step(State& s) {
-    for (;;) {
-      double h = 0.0;
-      if (std::string why = trial_step(h_, h); !why.empty()) {
-        if (newton_failed_) why += " after the coupled Newton iteration failed to converge";
-        return {false, why};
-      }
-      const BlockShifts<S> shifts(tb_, h);
-      const radau::StepStart start{t_, h, q0_.data(), v0_.data(), a0_.data(), dense_.a_start(), h_last_};
-      if (!stages_.solve_coupled(dyn_, shifts, start, stats_)) {
-        ++stats_.rejected;
-        newton_failed_ = true;
-        h_ = 0.5 * h;
-        continue;
-      }
-      newton_failed_ = false;
-      set_step_end(h);
-      const radau::CoupledOps<S> ops{dyn_.system(), stages_.border(), stages_.real_block(), shifts.mu0};
-      ops.mass(a0_.data(), r0_.data());
-      const double err = control_.estimate(ops, stages_, tb_, h, shifts.mu0, {q0_.data(), v0_.data(), r0_.data(), q1_.data()}, N_);
-      const double h_next = control_.next_step(h, err);
-      if (err > 1.0) {
-        ++stats_.rejected;
-        h_ = h_next;
-        continue;
-      }
-      dense_.keep_start(q0_.data(), v0_.data(), a0_.data(), N_);
-      q0_.head(N_) = q1_.head(N_), v0_.head(N_) = v1_.head(N_), a0_.head(N_) = a1_.head(N_);
-      stages_.accept();
-      if (h >= h_ || h_next < h_) h_ = h_next;
-      accept_step(step_end(h), h, q0_.data(), v0_.data(), s);
-      return {};
-    }
-  }
-
   // The step end from the solved stages: q1_, v1_, a1_ (stage S).
   void set_step_end(double h) {
     const double* acc = stages_.acc();

@@ -100,10 +100,13 @@ struct Drift {
   double energy = 0, momentum = 0;  // largest |X(t) - X(0)| [J], [kg m^2/s]
   double E0 = 0, H0 = 0;
   double swing = 0;                 // largest |theta2(t) - theta2(0)|: the motion is not trivial [rad]
+  double L_min = INFINITY, L_max = 0;  // the free length's range [m]
+  int segments = 0;
 };
-Drift free_drift(double rtol, double w0 = 0.02, const std::string& method = "dopri5") {
-  const Model m = test::model_of(free_floating_case(), {setting("solver.rtol", rtol), setting("solver.atol", rtol * 1e-3),
-                                                        setting("initial.tip_deflection", w0), "solver.method=" + method});
+// Free motion of `base` (free_floating_case() unless given) at rtol, released with tip deflection w0.
+Drift free_drift(double rtol, double w0 = 0.02, const std::string& method = "dopri5", json base = free_floating_case()) {
+  const Model m = test::model_of(base, {setting("solver.rtol", rtol), setting("solver.atol", rtol * 1e-3),
+                                        setting("initial.tip_deflection", w0), "solver.method=" + method});
   Drift d;
   bool first = true;
   const RunResult r = simulate(m, m.output_interval, [&](const Sample& s) {
@@ -112,11 +115,14 @@ Drift free_drift(double rtol, double w0 = 0.02, const std::string& method = "dop
     d.energy = std::max(d.energy, std::abs(s.energy - d.E0));
     d.momentum = std::max(d.momentum, std::abs(H - d.H0));
     d.swing = std::max(d.swing, std::abs(s.kin->theta2.q - 0.2));
-    // A free joint reports the torque applied to it: zero here.
+    d.L_min = std::min(d.L_min, s.kin->L.q), d.L_max = std::max(d.L_max, s.kin->L.q);
+    // A free joint reports the force applied to it: zero here.
     CHECK(std::abs(s.joints.torque1) < 1e-8 * std::abs(d.E0));
     CHECK(std::abs(s.joints.torque2) < 1e-8 * std::abs(d.E0));
+    if (m.drives[2].free) CHECK(std::abs(s.joints.slide_force) < 1e-12);
   });
   REQUIRE(r.ok);
+  d.segments = r.stats.segments;
   return d;
 }
 
@@ -468,26 +474,13 @@ TEST_CASE("a force-driven slide: the recorded torque and slide force played back
 }
 
 TEST_CASE("free motion with every joint free, the slide too: energy and angular momentum stay constant while no node crosses") {
-  auto drift = [](double rtol, double w0 = 0.02) {
-    json j = free_floating_case();
-    j["initial"]["tip_deflection"] = w0;
-    j["joints"]["slide"] = {{"profile", "force"}, {"start", 2.4}, {"rate", -0.05}, {"constant", 0.0}};
-    j["duration"] = 1.0;
-    const Model m = test::model_of(j, {setting("solver.rtol", rtol), setting("solver.atol", rtol * 1e-3), "solver.method=radau9"});
-    Drift d;
-    double L_min = 1e9, L_max = 0;
-    bool first = true;
-    const RunResult r = simulate(m, m.output_interval, [&](const Sample& s) {
-      const double H = angular_momentum(m, s);
-      if (first) d.E0 = s.energy, d.H0 = H, first = false;
-      d.energy = std::max(d.energy, std::abs(s.energy - d.E0));
-      d.momentum = std::max(d.momentum, std::abs(H - d.H0));
-      L_min = std::min(L_min, s.kin->L.q), L_max = std::max(L_max, s.kin->L.q);
-      CHECK(std::abs(s.joints.slide_force) < 1e-12);
-    });
-    REQUIRE(r.ok);
-    CHECK(r.stats.segments == 1);
-    CHECK(L_max - L_min > 0.02);  // the slide does move
+  json j = free_floating_case();
+  j["joints"]["slide"] = {{"profile", "force"}, {"start", 2.4}, {"rate", -0.05}, {"constant", 0.0}};
+  j["duration"] = 1.0;
+  auto drift = [&](double rtol, double w0 = 0.02) {
+    const Drift d = free_drift(rtol, w0, "radau9", j);
+    CHECK(d.segments == 1);
+    CHECK(d.L_max - d.L_min > 0.02);  // the slide does move
     return d;
   };
   const Drift a = drift(1e-6), b = drift(1e-9), c = drift(1e-9, 0.01), d = drift(1e-9, 0.005), z = drift(1e-9, 0.0);
