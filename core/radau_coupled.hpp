@@ -21,7 +21,8 @@ template <int S>
 bool StageSolver<S>::solve_coupled(Dynamics& dyn, const BlockShifts<S>& sh, const StepStart& st, RunStats& stats) {
   const int N = N_ = dyn.size(), Ne = dyn.elastic_size();
   const double h = st.h;
-  // The iteration matrix at the step end, from the guess's state there.
+  // The iteration matrix at the step end, from the guess's state there
+  // (the guess is also where the sweeps start).
   initial_guess(st);
   for (int i = 0; i < N; ++i) {
     double dq, dv;

@@ -94,7 +94,7 @@ class StageSolver {
   void assemble_stages(Dynamics& dyn, const StepStart& st, RunStats& stats);
   bool factor_blocks(const System& sys, const BlockShifts<S>& sh, int n, bool complex_blocks);
   bool newton(const System& sys, const BlockShifts<S>& sh, const StepStart& st, RunStats& stats);
-  // RADAU5's simplified Newton loop: residual() fills residual_ (stage-major,
+  // RADAU5's simplified Newton loop from the guess in acc_: residual() fills residual_ (stage-major,
   // rhs - operator(A)) from the stage sums, solve_blocks() takes its
   // transform w_real_, w_cplx_ to the block solutions.
   template <class Residual, class SolveBlocks>
@@ -255,6 +255,7 @@ bool StageSolver<S>::newton(const System& sys, const BlockShifts<S>& sh, const S
     solve_together(real_, w_real_.data(), &cplx_[1], wk, blocks - 1);
     if (corrected_) correct(sh);
   };
+  initial_guess(st);
   return sweeps(sh, st, stats, residual, solve_blocks);
 }
 
@@ -268,7 +269,6 @@ bool StageSolver<S>::sweeps(const BlockShifts<S>& sh, const StepStart& st, RunSt
   constexpr int nit = 7;
   const double fnewt = std::max(10.0 * uround / sv.rtol, std::min(0.03, std::sqrt(sv.rtol)));
   const double h = st.h;
-  initial_guess(st);
   // The last step's contraction predicts this one's only under the same
   // solve: with the correction switched on or off, start afresh.
   if (corrected_ != corrected_last_) conv_rate_ = 1.0, corrected_last_ = corrected_;
