@@ -1,5 +1,6 @@
 #include "core/integrator.hpp"
 
+#include <Eigen/Cholesky>
 #include <Eigen/LU>
 
 #include "core/joint_forces.hpp"
@@ -228,6 +229,21 @@ void Dynamics::expand(const double* x, Eigen::VectorXd& full, bool with_y) const
 // Q(e_k, a0 + g_k) - Q(0, a0): 1 + free assemblies and inverse dynamics per
 // evaluation, O(n). A quasi-static node keeps the map X, y of zero free
 // accelerations (docs/coupled-dynamics.md section 6).
+namespace {
+// The free rows' effective mass S (free x free, top left) is symmetric
+// positive definite for a Lagrangian with a positive kinetic energy: each
+// LDL^T pivot of its symmetric part above 1e-6 of the largest diagonal.
+bool effective_mass_definite(const Eigen::Matrix3d& S, int nF) {
+  Eigen::Matrix3d Ssym = 0.5 * (S + S.transpose());
+  const double scale = Ssym.diagonal().head(nF).cwiseAbs().maxCoeff();
+  for (int i = nF; i < 3; ++i) Ssym(i, i) = scale;  // unused rows (identity): out of the test
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(Ssym);
+  for (int i = 0; i < 3; ++i)
+    if (ldlt.vectorD()[i] <= 1e-6 * scale) return false;
+  return true;
+}
+}  // namespace
+
 void Dynamics::coupled_accelerations(double t, const double* q, const double* v, double* a) {
   const int Ne = elastic_size(), nF = m_.free_joints;
   for (int k = 0; k < nF; ++k) p_[m_.free_index[k]] = q[Ne + k], pd_[m_.free_index[k]] = v[Ne + k];
@@ -272,6 +288,7 @@ void Dynamics::coupled_accelerations(double t, const double* q, const double* v,
   A_ = S;
   for (int r = 0; r < nF; ++r)
     for (int k = 0; k < nF; ++k) A_(r, k) += C_.col(r).head(Ne).dot(g_.col(1 + k).head(Ne));
+  if (!effective_mass_definite(S, nF)) singular_t_ = t;
   const Eigen::Vector3d x = S.partialPivLu().solve(rhs);
   for (int i = 0; i < Ne; ++i) {
     double ai = a0[i];

@@ -78,6 +78,11 @@ class Dynamics {
   // the rigid rows: what an implicit method iterates on (free joints only).
   void coupled_residual(double t, const double* q, const double* v, const double* a, double* R);
   const Eigen::Matrix3d& joint_mass() const { return A_; }
+  // The latest time a coupled solve found the free joints' effective mass
+  // (the Schur complement of the elastic block) not positive definite, -inf
+  // if never: the equations have no unique accelerations there. The paper's
+  // end-mass term can do this (docs/coupled-dynamics.md section 8).
+  double singular_mass_time() const { return singular_t_; }
 
   const System& system() const { return cond_ ? red_ : full_; }
   // The condensed node's map q_o = y - X q_b at the last assembly (quasi-static segments).
@@ -117,6 +122,7 @@ class Dynamics {
   Eigen::Matrix3d A_ = Eigen::Matrix3d::Identity();  // free x free in the top left: the free rows' mass [kg m^2, kg ...]
   Eigen::VectorXd r0_;                   // N: r at zero free accelerations [N, N m]; coupled_residual's M a
   Eigen::VectorXd qf_, vf_, af_;         // 2(n+1) full-size elastic q, qd, qdd
+  double singular_t_ = -INFINITY;        // see singular_mass_time() [s]
 };
 
 // The interface simulate() drives, and the per-segment workspace every method

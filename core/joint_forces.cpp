@@ -169,6 +169,13 @@ void visit_beam(const Model& m, const Kinematics& k, const MeshStatus& s, const 
     st.u = dof(m.dofs - 2);
     st.delta = short_in;
     st.delta_L = short_in_L;
+    if (m.formulation == Formulation::paper) {
+      // The paper pulls its end mass back by 1/2 L w'_tip^2 (its eq. 63's
+      // (S_e - L_h) q'_e term in the tip slope row), not by the beam's shortening.
+      const Jet slope = dof(m.dofs - 1), L{k.L.q, V, Vd};
+      st.delta = 0.5 * (L * (slope * slope));
+      st.delta_L = 0.5 * slope.v * slope.v;
+    }
     visit(k.S + m.beam.length, m.beam.end_mass, st);
   }
 }
@@ -177,6 +184,42 @@ void visit_beam(const Model& m, const Kinematics& k, const MeshStatus& s, const 
 Eigen::Vector2d transition_node(const MeshStatus& s, const Eigen::VectorXd& q) {
   if (s.transition < 0) return Eigen::Vector2d::Zero();
   return q.segment<2>(2 * (s.transition + 1));
+}
+
+// The paper's convective velocity S' u_x e2 (physics.md section 5) adds
+// dT = S' int u_x (v_perp + theta' x1 + u_t) dm + 1/2 S'^2 int u_x^2 dm to the
+// kinetic energy; its elastic rows are what core/assemble.cpp adds with c = 1.
+// These are the integrals its rigid rows need, each with its time rate, from
+// the same element matrices (b, d, C, B) as the assembly. Every element of
+// the paper's mesh is material, so nothing here depends on L at fixed q but x1.
+struct Convective {
+  double Phi0 = 0.0, Phi0_d = 0.0;  // int u_x dm and its rate [kg, kg/s]
+  double Phi1 = 0.0, Phi1_q = 0.0;  // int x1 u_x dm, and the same with u_x at q' [kg m, kg m/s]
+  double Psi = 0.0, Psi_d = 0.0;    // int u_x u_t dm and its rate [kg m/s, kg m/s^2]
+  double B2 = 0.0, B2_d = 0.0;      // int u_x^2 dm and its rate [kg, kg/s]
+};
+
+Convective convective_integrals(const Model& m, const Kinematics& k, const ElasticMotion& e) {
+  const ElementMatrices& em = m.em;
+  Convective c;
+  for (int i = 0; i < m.beam.elements; ++i) {  // frozen entries are zero: inside the hub adds nothing
+    const Vec4 q = e.q.segment<4>(2 * i), v = e.qd.segment<4>(2 * i), a = e.qdd.segment<4>(2 * i);
+    const Vec4 x1b = (k.S + i * m.element_length) * em.b + em.d, Ctq = em.C.transpose() * q;
+    c.Phi0 += em.b.dot(q), c.Phi0_d += em.b.dot(v);
+    c.Phi1 += x1b.dot(q), c.Phi1_q += x1b.dot(v);
+    c.Psi += v.dot(Ctq), c.Psi_d += a.dot(Ctq) + v.dot(em.C.transpose() * v);
+    c.B2 += q.dot(em.B * q), c.B2_d += 2.0 * q.dot(em.B * v);
+  }
+  const double me = m.beam.end_mass;
+  if (me != 0.0) {  // u_x = the tip slope, u_t = the tip's rate
+    const int iw = m.dofs - 2, is = m.dofs - 1;
+    const double Se = k.S + m.beam.length, th = e.q[is], thd = e.qd[is], wd = e.qd[iw], wdd = e.qdd[iw];
+    c.Phi0 += me * th, c.Phi0_d += me * thd;
+    c.Phi1 += me * Se * th, c.Phi1_q += me * Se * thd;
+    c.Psi += me * th * wd, c.Psi_d += me * (thd * wd + th * wdd);
+    c.B2 += me * th * th, c.B2_d += 2.0 * me * th * thd;
+  }
+  return c;
 }
 
 }  // namespace
@@ -219,11 +262,29 @@ InverseDynamics rigid_rows(const Model& m, const Kinematics& k, const MeshStatus
   // The shoulder moves the hub-frame origin: do/dtheta1 = l_s (sin theta2 e1 + cos theta2 e2).
   const double ls = m.arm.shoulder_length, s2 = std::sin(k.theta2.q), c2 = std::cos(k.theta2.q), w1 = k.theta1.qd;
   const double hub_F1 = m.hub.mass * (k.a_par - g1), hub_F2 = m.hub.mass * (k.a_perp - g2);
+  double Q1_extra = 0.0;  // theta1's row beyond theta2's (the convective term's v_perp)
+  if (paper) {
+    // Lagrange's rows d/dt(dT/dp') - dT/dp of the convective dT, with
+    // S' = L', theta' = theta1' + theta2', v_perp = l_s theta1' cos theta2.
+    const Convective c = convective_integrals(m, k, e);
+    const double ls_ = m.arm.shoulder_length, c2_ = std::cos(k.theta2.q), s2_ = std::sin(k.theta2.q);
+    const double th1d = k.theta1.qd, th2d = k.theta2.qd;
+    const double vp_d = ls_ * (k.theta1.qdd * c2_ - th1d * th2d * s2_);  // v_perp'
+    const double Phi1_d = Sd * c.Phi0 + c.Phi1_q;                        // x1' = S' for every point
+    const double dPL = vp_d * c.Phi0 + v_perp * c.Phi0_d + wd * c.Phi1 + w * Phi1_d + c.Psi_d + Sdd * c.B2 +
+                       Sd * c.B2_d;  // d/dt dT/dL'
+    QL += dPL - Sd * w * c.Phi0;                                          // dT/dL = S' theta' Phi0
+    Qth += Sdd * c.Phi1 + Sd * Phi1_d + Sd * ls_ * th1d * s2_ * c.Phi0;   // d/dt(S' Phi1) - dT/dtheta2
+    // theta1's row: d/dt(S' Phi1 + S' l_s cos theta2 Phi0), dT/dtheta1 = 0.
+    Q1_extra = ls_ * ((Sdd * c2_ - Sd * s2_ * (th1d + th2d)) * c.Phi0 + Sd * c2_ * c.Phi0_d);
+    if (kEnergy) T += Sd * (v_perp * c.Phi0 + w * c.Phi1 + c.Psi) + 0.5 * Sd * Sd * c.B2;
+  }
   InverseDynamics r;
   r.joints.slide_force = QL;
   r.joints.torque2 = Qth + m.hub.inertia * wd;
   r.joints.torque1 = r.joints.torque2 + ls * (s2 * (F1 + hub_F1) + c2 * (F2 + hub_F2)) +
-                     m.arm.shoulder_inertia * k.theta1.qdd - m.arm.shoulder_mass * 0.5 * ls * (s2 * g1 + c2 * g2);
+                     m.arm.shoulder_inertia * k.theta1.qdd - m.arm.shoulder_mass * 0.5 * ls * (s2 * g1 + c2 * g2) +
+                     Q1_extra;
   T += 0.5 * m.hub.mass * k.o_dot.squaredNorm() + 0.5 * m.hub.inertia * w2 + 0.5 * m.arm.shoulder_inertia * w1 * w1;
   V -= m.hub.mass * go + m.arm.shoulder_mass * 0.5 * go;
   r.energy = T + V;

@@ -31,9 +31,9 @@ struct ElasticMotion {
 
 // The forces the joints need for the rigid motion k with the beam moving as e
 // (mesh status s, its free length at k). Consistent formulation: the exact
-// rigid rows of the truncated Lagrangian. Paper formulation: the same rows
-// with gravity kept off the elastic coordinates (its assumption 3); the
-// paper's own convective velocity (S' u') is not in them yet (issue 14).
+// rigid rows of the truncated Lagrangian. Paper formulation: the rows of its
+// own Lagrangian: the convective velocity S' u', gravity kept off the elastic
+// coordinates (its assumption 3), the end mass pulled back by 1/2 L w'_tip^2.
 JointForces joint_forces(const Model& m, const Kinematics& k, const MeshStatus& s, const ElasticMotion& e);
 
 // Both at once (one pass over the beam): what a run's samples report. The

@@ -181,6 +181,7 @@ RunResult simulate(const Model& m, double interval, const Observer& observe, Int
   }
   next = 1;
 
+  bool singular = false;  // a failed step met a singular coupled mass matrix
   BucklingWatch buckling;
   buckling.update(m, 0.0);
   const auto& ev = m.segment_ends;
@@ -206,7 +207,12 @@ RunResult simulate(const Model& m, double interval, const Observer& observe, Int
     while (o.ok && s.t < t_b) {
       const double t_prev = s.t;
       o = integ.step(s);
-      if (!o.ok) break;
+      if (!o.ok) {
+        // The step's own evaluations found no unique accelerations: that is
+        // the cause, whatever the axial load did after it.
+        if (m.free_joints && integ.dynamics().singular_mass_time() >= t_prev) singular = true;
+        break;
+      }
       if (m.free_joints)  // the joints' accelerations of the step's last evaluation (dopri5: its end)
         buckling.update(m, arm_kinematics(m, s.t, s.p, s.pd, integ.dynamics().joint_accelerations()));
       else
@@ -234,6 +240,16 @@ RunResult simulate(const Model& m, double interval, const Observer& observe, Int
         freeze_entered(s, mesh_status(m, s.p[2], s.pd[2]));
         o = start_segment(t_b);
       }
+    }
+    if (!o.ok && singular) {
+      res.ok = false;
+      res.failure = at_time("the model has no unique accelerations: the coupled mass matrix lost positive definiteness",
+                            integ.dynamics().singular_mass_time()) +
+                    (m.formulation == Formulation::paper
+                         ? " (the paper formulation's end-mass shortening 1/2 L w'_tip^2 does this: docs/coupled-dynamics.md section 8)"
+                         : "") +
+                    "; then " + at_time(o.cause, s.t);
+      break;
     }
     if (!o.ok) {
       buckling.report(at_time(o.cause, s.t), res);

@@ -503,6 +503,49 @@ TEST_CASE("free motion with every joint free, the slide too: energy and angular 
                                                    << d.momentum / std::abs(a.H0) << " of H (w0 = 0.02 / 0.01 / 0.005 m)");
 }
 
+TEST_CASE("free motion, paper formulation, every joint free, the slide too: the energy of its own Lagrangian stays constant") {
+  // The paper's convective velocity S' u' gives its elastic rows gyroscopic
+  // and softening terms; the rigid rows here are the same Lagrangian's
+  // (core/joint_forces.cpp, convective_integrals). With the consistent
+  // rigid rows beside the paper's elastic ones the energy drifted by
+  // orders of magnitude more than the tolerance.
+  json j = free_floating_case();
+  j["formulation"] = "paper";
+  j["joints"]["slide"] = {{"profile", "force"}, {"start", 2.4}, {"rate", -0.3}, {"constant", 0.0}};
+  j["duration"] = 1.0;
+  const Drift a = free_drift(1e-6, 0.02, "radau9", j), b = free_drift(1e-9, 0.02, "radau9", j);
+  INFO("paper energy " << a.E0 << " J: drift " << a.energy << " / " << b.energy << " (rtol 1e-6 / 1e-9)");
+  CHECK(a.segments == 1);
+  CHECK(a.L_max - a.L_min > 0.1);
+  CHECK(b.energy < a.energy / 30);
+  CHECK(b.energy < 1e-10 * a.E0);
+  MESSAGE("paper, free slide, free motion: energy drift " << a.energy / a.E0 << " / " << b.energy / a.E0
+                                                          << " of E (rtol 1e-6 / 1e-9)");
+}
+
+TEST_CASE("paper formulation, coupled, with an end mass: the run stops where its own mass matrix loses positive definiteness, with time and cause") {
+  // The paper pulls the end mass back by 1/2 L w'_tip^2, so the joints'
+  // rows carry m_e L w'_tip w''_tip; at second order nothing holds the
+  // kinetic energy positive once (m_e L w'_tip)^2 outweighs the tip slope's
+  // own small inertia (docs/coupled-dynamics.md section 8). The coupled
+  // solve's LDL^T of the joints' effective mass is what detects it; the
+  // integrator's failure alone would read as a step-size collapse.
+  const std::string path = test::repo_path("cases/coupled/config2_pd_endmass.json");
+  const std::vector<std::string> paper = {"formulation=paper", "beam.elements=16", "solver.method=radau9"};
+  const RunResult r = simulate(load_case(path, paper), 0.01, nullptr);
+  CHECK_FALSE(r.ok);
+  CHECK(r.failure.find("lost positive definiteness") != std::string::npos);
+  CHECK(r.failure.find("end-mass shortening") != std::string::npos);
+  CHECK(r.t_end < 3.0);
+  MESSAGE("paper, n = 16, end mass: " << r.failure);
+  // Without the end mass the same run goes to the end.
+  std::vector<std::string> no_mass = paper;
+  no_mass.push_back("beam.end_mass=0");
+  const RunResult free = simulate(load_case(path, no_mass), 0.01, nullptr);
+  CHECK(free.ok);
+  CHECK(free.t_end == doctest::Approx(6.0));
+}
+
 TEST_CASE("a force-driven slide pulled out of the hub stops the run cleanly, with its time and cause") {
   json j = free_floating_case();
   j["joints"]["slide"] = {{"profile", "force"}, {"start", 3.0}, {"rate", 0.0}, {"constant", 200.0}};

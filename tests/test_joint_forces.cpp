@@ -135,60 +135,46 @@ Balance balance(const Model& m, double interval) {
 
 }  // namespace
 
-TEST_CASE("power balance: along a prescribed consistent run the energy changes by the joints' work, shrinking with the sample spacing") {
+TEST_CASE("power balance: along a prescribed run the energy changes by the joints' work, shrinking with the sample spacing (both formulations)") {
   // All three joints move, gravity, end mass, the free segment in the
-  // transition element; no node crosses the exit (a released node starts at
-  // rest, which is not the continuous model's energy).
-  json j = arm_case();
-  j["beam"]["elements"] = 4;
-  j["joints"]["slide"]["delta"] = 0.08;
-  j["initial"] = {{"tip_deflection", -0.01}};
-  j["solver"] = {{"method", "radau9"}, {"rtol", 1e-11}, {"atol", 1e-13}};
-  const Model m = test::model_of(j);
-  REQUIRE(m.mesh_events.empty());
-  const Balance coarse = balance(m, 2e-3), fine = balance(m, 1e-3);
-  REQUIRE(fine.W.size() == 2 * coarse.W.size() - 1);
-  // The trapezoidal work errs by O(dt^2): its Richardson extrapolation
-  // (4 W_fine - W_coarse) / 3 leaves the model's own balance.
-  double work = 0.0, err_coarse = 0.0, err_fine = 0.0, err_richardson = 0.0;
-  for (size_t i = 0; i < coarse.W.size(); ++i) {
-    const double Wc = coarse.W[i], Wf = fine.W[2 * i], dE = fine.dE[2 * i];
-    work = std::max(work, std::abs(Wf));
-    err_coarse = std::max(err_coarse, std::abs(coarse.dE[i] - Wc));
-    err_fine = std::max(err_fine, std::abs(dE - Wf));
-    err_richardson = std::max(err_richardson, std::abs(dE - (4.0 * Wf - Wc) / 3.0));
+  // transition element (consistent); no node crosses the exit (a released
+  // node starts at rest, which is not the continuous model's energy). The
+  // paper's rows are its own Lagrangian's (convective velocity S' u'), so
+  // its energy balances too: the assembled elastic rows (core/assemble.cpp)
+  // and the rigid rows (core/joint_forces.cpp) share no code but the element
+  // matrices, and a term missing from either leaves a mismatch here.
+  for (const std::string formulation : {"consistent", "paper"}) {
+    CAPTURE(formulation);
+    json j = arm_case();
+    j["beam"]["elements"] = 4;
+    j["joints"]["slide"]["delta"] = 0.08;
+    j["initial"] = {{"tip_deflection", -0.01}};
+    j["formulation"] = formulation;
+    j["solver"] = {{"method", "radau9"}, {"rtol", 1e-11}, {"atol", 1e-13}};
+    const Model m = test::model_of(j);
+    REQUIRE(m.mesh_events.empty());
+    const Balance coarse = balance(m, 2e-3), fine = balance(m, 1e-3);
+    REQUIRE(fine.W.size() == 2 * coarse.W.size() - 1);
+    // The trapezoidal work errs by O(dt^2): its Richardson extrapolation
+    // (4 W_fine - W_coarse) / 3 leaves the model's own balance.
+    double work = 0.0, err_coarse = 0.0, err_fine = 0.0, err_richardson = 0.0;
+    for (size_t i = 0; i < coarse.W.size(); ++i) {
+      const double Wc = coarse.W[i], Wf = fine.W[2 * i], dE = fine.dE[2 * i];
+      work = std::max(work, std::abs(Wf));
+      err_coarse = std::max(err_coarse, std::abs(coarse.dE[i] - Wc));
+      err_fine = std::max(err_fine, std::abs(dE - Wf));
+      err_richardson = std::max(err_richardson, std::abs(dE - (4.0 * Wf - Wc) / 3.0));
+    }
+    MESSAGE(formulation << ": |E - E0 - W| over " << work << " J of work: " << err_coarse << " J (samples 2 ms), "
+                        << err_fine << " J (1 ms), " << err_richardson << " J (Richardson)");
+    // Measured, consistent: 3.4e-3, 8.4e-4 (ratio 4.02) and 6.7e-6 J (1.9e-8 of the work; at 1 and 0.5 ms
+    // samples 4.1e-7: O(dt^4), the extrapolated quadrature, not the model). Paper: before its own
+    // rows, 0.29 J (8.9e-4 of the work).
+    CHECK(work > 100.0);
+    CHECK(err_coarse < 1e-5 * 4 * work);
+    CHECK(err_fine < 0.26 * err_coarse);
+    CHECK(err_richardson < 1e-7 * work);
   }
-  MESSAGE("|E - E0 - W| over " << work << " J of work: " << err_coarse << " J (samples 2 ms), " << err_fine
-                               << " J (1 ms), " << err_richardson << " J (Richardson)");
-  // Measured: 3.4e-3, 8.4e-4 (ratio 4.02) and 6.7e-6 J (1.9e-8 of the work; at 1 and 0.5 ms
-  // samples 4.1e-7: O(dt^4), the extrapolated quadrature, not the model).
-  CHECK(work > 100.0);
-  CHECK(err_coarse < 1e-5 * 4 * work);
-  CHECK(err_fine < 0.26 * err_coarse);
-  CHECK(err_richardson < 1e-7 * work);
-}
-
-TEST_CASE("power balance, paper formulation: the mismatch its convective velocity leaves, reported") {
-  // The paper's elastic rows come from its S' u' velocity (physics.md
-  // section 5), the rigid rows here from the material one: energy and work
-  // need not agree. Reported, and bounded within 6x of what it measures.
-  json j = arm_case();
-  j["beam"]["elements"] = 4;
-  j["joints"]["slide"]["delta"] = 0.08;
-  j["initial"] = {{"tip_deflection", -0.01}};
-  j["formulation"] = "paper";
-  j["solver"] = {{"method", "radau9"}, {"rtol", 1e-11}, {"atol", 1e-13}};
-  const Model m = test::model_of(j);
-  const Balance coarse = balance(m, 2e-3), fine = balance(m, 1e-3);
-  double work = 0.0, err = 0.0;
-  for (size_t i = 0; i < coarse.W.size(); ++i) {
-    work = std::max(work, std::abs(fine.W[2 * i]));
-    err = std::max(err, std::abs(fine.dE[2 * i] - (4.0 * fine.W[2 * i] - coarse.W[i]) / 3.0));
-  }
-  MESSAGE("paper formulation: |E - E0 - W| up to " << err << " J over " << work << " J of work");
-  // Measured: 0.29 J over 327 J (8.9e-4 of the work).
-  CHECK(std::isfinite(err));
-  CHECK(err < 5e-3 * work);
 }
 
 TEST_CASE("reciprocity: the joint forces' elastic accelerations are the assembled elastic rows' joint accelerations (one symmetric mass matrix)") {
@@ -196,9 +182,13 @@ TEST_CASE("reciprocity: the joint forces' elastic accelerations are the assemble
   // rigid rows, core/joint_forces.cpp) must equal d R_k / d p''_j, R the
   // elastic rows M q'' + D q' + K q - f as core/assemble.cpp builds them (the
   // geometric stiffness carries S'' and a_par). Both sides are affine in the
-  // accelerations, so unit steps measure them exactly.
+  // accelerations, so unit steps measure them exactly. Paper: its convective
+  // terms (S'' C^T, the end mass's S'' w'_tip) against the rows' S' u_x u_t.
+  for (const std::string formulation : {"consistent", "paper"}) {
+  CAPTURE(formulation);
   json j = arm_case();
   j["beam"]["elements"] = 6;
+  j["formulation"] = formulation;
   const Model m = test::model_of(j);
   const double t = 0.77;
   const Kinematics k = arm_kinematics(m, t);
@@ -246,8 +236,9 @@ TEST_CASE("reciprocity: the joint forces' elastic accelerations are the assemble
       scale = std::max(scale, std::abs(dR[a]));
     }
   }
-  MESSAGE("mass-matrix reciprocity: worst |dQ/dq'' - dR/dp''| " << worst << " against " << scale);
+  MESSAGE(formulation << " mass-matrix reciprocity: worst |dQ/dq'' - dR/dp''| " << worst << " against " << scale);
   CHECK(scale > 1.0);
   // Measured: 7.0e-12 against 12.0 (5.9e-13).
   CHECK(worst < 5e-12 * scale);
+  }
 }
