@@ -41,7 +41,7 @@ class GeneralizedAlpha final : public Integrator {
 
   StepOutcome step(State& s) override {
     if (stats_.steps >= m_.solver.max_steps) return {false, "step limit reached"};
-    if (m_.free_joints) return coupled_step(s);
+    if (m_.coupled) return coupled_step(s);
     const int N = N_;
     const double h = cut_to_segment_end(t_, h_);
     q0_.head(N) = q1_.head(N), v0_.head(N) = v1_.head(N), a0_.head(N) = a_.head(N);

@@ -142,9 +142,9 @@ std::string check_state(const Model& m, const State& s) {
 
 Dynamics::Dynamics(const Model& m)
     : m_(m), full_(m), red_(m), Mf_(m.dofs),
-      g_(Eigen::MatrixXd::Zero(m.free_joints ? m.dofs : 0, 1 + m.free_joints)),
-      C_(Eigen::MatrixXd::Zero(m.free_joints ? m.dofs : 0, m.free_joints)),
-      r0_(Eigen::VectorXd::Zero(m.free_joints ? m.dofs : 0)),
+      g_(Eigen::MatrixXd::Zero(m.coupled ? m.dofs : 0, 1 + m.free_joints)),
+      C_(Eigen::MatrixXd::Zero(m.coupled ? m.dofs : 0, m.free_joints)),
+      r0_(Eigen::VectorXd::Zero(m.coupled ? m.dofs : 0)),
       qf_(Eigen::VectorXd::Zero(m.dofs)), vf_(qf_), af_(qf_) {}
 
 bool Dynamics::begin_segment(const MeshStatus& s) {
@@ -206,7 +206,7 @@ void Dynamics::first_order_rhs(double t, const double* y, double* ydot) {
 }
 
 void Dynamics::accelerations(double t, const double* q, const double* v, double* a) {
-  if (m_.free_joints) return coupled_accelerations(t, q, v, a);
+  if (m_.coupled) return coupled_accelerations(t, q, v, a);
   assemble_at(t);
   residual(q, v, a);
   solve_mass(a);
@@ -234,6 +234,7 @@ namespace {
 // positive definite for a Lagrangian with a positive kinetic energy: each
 // LDL^T pivot of its symmetric part above 1e-6 of the largest diagonal.
 bool effective_mass_definite(const Eigen::Matrix3d& S, int nF) {
+  if (nF == 0) return true;  // solver.coupled with every joint prescribed
   Eigen::Matrix3d Ssym = 0.5 * (S + S.transpose());
   const double scale = Ssym.diagonal().head(nF).cwiseAbs().maxCoeff();
   for (int i = nF; i < 3; ++i) Ssym(i, i) = scale;  // unused rows (identity): out of the test
@@ -322,7 +323,7 @@ void Dynamics::coupled_residual(double t, const double* q, const double* v, cons
 void Dynamics::reconstruct(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd, const Eigen::Vector3d& p,
                            const Eigen::Vector3d& pd) {
   if (!cond_) return;
-  if (m_.free_joints) {  // the map at zero free accelerations, as the coupled solve uses it
+  if (m_.coupled) {  // the map at zero free accelerations, as the coupled solve uses it
     Eigen::Vector3d pp = p, vv = pd, pdd = Eigen::Vector3d::Zero();
     prescribed_joints(m_, t, pp, vv, &pdd);
     assemble_kin(arm_kinematics(m_, t, pp, vv, pdd), true);

@@ -89,6 +89,12 @@ class Reader {
       throw LoadError(path(key), "integer out of range");
     return v->get<long>();
   }
+  bool boolean(const std::string& key, std::optional<bool> def = std::nullopt) {
+    const json* v = get(key, !def);
+    if (!v) return *def;
+    if (!v->is_boolean()) throw LoadError(path(key), "expected true or false, got " + type_name(*v));
+    return v->get<bool>();
+  }
   std::string string(const std::string& key, std::optional<std::string> def = std::nullopt) {
     const json* v = get(key, !def);
     if (!v) return *def;
@@ -419,6 +425,7 @@ SolverDef read_solver(Reader s, double l) {
   sv.h_min = s.positive("h_min", sv.h_min);
   sv.max_steps = s.integer("max_steps", sv.max_steps);
   if (sv.max_steps < 1) throw LoadError(s.path("max_steps"), "must be >= 1");
+  sv.coupled = s.boolean("coupled", false);
   s.finish();
   return sv;
 }
@@ -439,6 +446,10 @@ void check_case(const CaseDef& c) {
   if (coupled && (c.solver.method == Method::cvode_bdf || c.solver.method == Method::cvode_adams))
     throw LoadError("solver.method", std::string("force-driven joints are integrated by radau9, radau5, "
                                                  "generalized_alpha or dopri5, not ") + to_string(c.solver.method));
+  if (c.solver.coupled && (c.beam.discretisation == Discretisation::spectral || c.solver.method == Method::cvode_bdf ||
+                           c.solver.method == Method::cvode_adams))
+    throw LoadError("solver.coupled", "the coupled path is the FE model's by radau9, radau5, generalized_alpha or "
+                                      "dopri5");
 }
 
 }  // namespace

@@ -67,6 +67,7 @@ Model::Model(CaseDef c)
       rotates(!is_static(theta1) || !is_static(theta2) || drives[0].free || drives[1].free),
       free_joints(count_free(drives)),
       free_index(index_free(drives)),
+      coupled(free_joints > 0 || solver.coupled),
       mesh_events(mesh_event_times(*this)),  // reads only the members above
       profile_breaks(breaks_of(*this)),
       segment_ends(merged(mesh_events, profile_breaks)) {

@@ -105,6 +105,10 @@ struct SolverDef {
   int stages = 5;                // spectral: Radau IIA stages (odd; order 2 stages - 1)
   double h_min = 1e-12;         // dopri5 step-size collapse threshold [s]
   long max_steps = 20'000'000;  // accepted + rejected steps, any method, whole run
+  // Solve the elastic rows as the coupled path does (Newton on the stage
+  // residuals, the bordered iteration matrix) even with every joint
+  // prescribed: an independent check of that path, and slower.
+  bool coupled = false;
 };
 
 // What a case says, validated and with its defaults resolved (core/load.cpp
@@ -144,6 +148,9 @@ struct Model : CaseDef {
   const bool rotates;           // theta1 or theta2 moves (or may: free)
   const int free_joints;        // joints driven by a force (0: kinematically driven)
   const std::array<int, 3> free_index;  // their indices (0 theta1, 1 theta2, 2 slide), first free_joints used
+  // Integrated by the coupled (Newton) path: a free joint, or solver.coupled
+  // asking for it with every joint prescribed (the second path of a test).
+  const bool coupled;
   const std::vector<double> mesh_events;     // sorted times in (0, duration) where a node's status changes [s]
   const std::vector<double> profile_breaks;  // sorted times in (0, duration) where a joint's motion starts or stops [s]
   const std::vector<double> segment_ends;    // both merged: where the run's segments end, duration excluded [s]

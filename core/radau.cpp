@@ -44,7 +44,7 @@ class RadauIIA final : public Integrator {
     stages_.begin_segment();
     control_.begin_segment();
     load(s, q0_.data(), v0_.data());
-    if (N_ > 0 && m_.free_joints) {
+    if (N_ > 0 && m_.coupled) {
       dyn_.accelerations(t_, q0_.data(), v0_.data(), a0_.data());
       ++stats_.rhs_evals;
       if (h_ <= 0.0) h_ = m_.solver.dt > 0.0 ? m_.solver.dt : 1e-3;
@@ -68,7 +68,7 @@ class RadauIIA final : public Integrator {
       pass_empty_segment(s);
       return {};
     }
-    const bool coupled = m_.free_joints > 0;
+    const bool coupled = m_.coupled;
     for (;;) {
       double h = 0.0;
       if (std::string why = trial_step(h_, h); !why.empty()) {

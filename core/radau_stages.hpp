@@ -156,7 +156,7 @@ StageSolver<S>::StageSolver(const Model& m, const Tableau<S>& tb)
     : m_(m), tb_(tb), real_(m.dofs), coupled_(S * m.dofs, S * (BandMatrix::p + 1) - 1, S * (BandMatrix::p + 1) - 1),
       acc_(Eigen::VectorXd::Zero(S * (m.dofs + m.free_joints))), acc_last_(acc_), stage_rhs_(acc_), residual_(acc_),
       stage_acc_(acc_), stage_dq_(acc_), stage_dv_(acc_), w_real_(Eigen::VectorXd::Zero(m.dofs + m.free_joints)),
-      border_(m.free_joints ? m.dofs : 0), stage_q_(Eigen::VectorXd::Zero(m.free_joints ? m.dofs + 3 : 0)),
+      border_(m.coupled ? m.dofs : 0), stage_q_(Eigen::VectorXd::Zero(m.coupled ? m.dofs + 3 : 0)),
       stage_v_(stage_q_) {
   for (int s = 0; s < S; ++s)
     stage_M_[s].reserve(m.dofs), stage_D_[s].reserve(m.dofs), stage_K_[s].reserve(m.dofs);

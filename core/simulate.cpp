@@ -210,7 +210,7 @@ RunResult simulate(const Model& m, double interval, const Observer& observe, Int
       if (!o.ok) {
         // The step's own evaluations found no unique accelerations: that is
         // the cause, whatever the axial load did after it.
-        if (m.free_joints && integ.dynamics().singular_mass_time() >= t_prev) singular = true;
+        if (m.coupled && integ.dynamics().singular_mass_time() >= t_prev) singular = true;
         break;
       }
       if (m.free_joints)  // the joints' accelerations of the step's last evaluation (dopri5: its end)

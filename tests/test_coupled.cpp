@@ -546,6 +546,48 @@ TEST_CASE("paper formulation, coupled, with an end mass: the run stops where its
   CHECK(free.t_end == doctest::Approx(6.0));
 }
 
+TEST_CASE("every joint prescribed: the coupled path (solver.coupled) gives the kinematically driven solver's tip deflection to 1e-9 of peak") {
+  // Two algorithms on the same equations: the kinematic path solves the
+  // linear stage equations directly; the coupled path iterates Newton on
+  // the stage residuals (Dynamics::coupled_residual) with the bordered
+  // iteration matrix and the coupled solve's accelerations, none of which
+  // the kinematic path runs. Both formulations (the consistent one with its
+  // free segment and quasi-static nodes), every method that takes free joints.
+  const std::string path = test::repo_path("cases/fig13_config2_forward_endmass.json");
+  for (const std::string formulation : {"paper", "consistent"})
+    for (const std::string method : {"radau9", "radau5", "generalized_alpha", "dopri5"}) {
+      CAPTURE(formulation);
+      CAPTURE(method);
+      std::vector<std::string> set = {"formulation=" + formulation, "solver.method=" + method, "duration=3",
+                                      "solver.rtol=1e-9", "solver.atol=1e-12"};
+      auto tip = [&](bool coupled) {
+        std::vector<std::string> with = set;
+        with.push_back(std::string("solver.coupled=") + (coupled ? "true" : "false"));
+        const Model m = load_case(path, with);
+        CHECK(m.coupled == coupled);
+        std::vector<double> w;
+        const RunResult r = simulate(m, 0.01, [&](const Sample& smp) { w.push_back(smp.tip_deflection); });
+        REQUIRE(r.ok);
+        return w;
+      };
+      const std::vector<double> kin = tip(false), cpl = tip(true);
+      REQUIRE(kin.size() == cpl.size());
+      double peak = 0.0, diff = 0.0;
+      for (size_t i = 0; i < kin.size(); ++i)
+        peak = std::max(peak, std::abs(kin[i])), diff = std::max(diff, std::abs(kin[i] - cpl[i]));
+      MESSAGE(formulation << " " << method << ": coupled path against kinematic, " << diff / peak << " of peak");
+      CHECK(peak > 0.01);
+      CHECK(diff < 1e-9 * peak);
+    }
+}
+
+TEST_CASE("solver.coupled: a boolean, refused where there is no coupled path") {
+  const std::string path = test::repo_path("cases/fig13_config2_forward_endmass.json");
+  CHECK_THROWS_WITH(load_case(path, {"solver.coupled=1"}), doctest::Contains("solver.coupled"));
+  CHECK_THROWS_WITH(load_case(path, {"solver.coupled=true", "formulation=consistent", "beam.discretisation=spectral"}),
+                    doctest::Contains("solver.coupled"));
+}
+
 TEST_CASE("a force-driven slide pulled out of the hub stops the run cleanly, with its time and cause") {
   json j = free_floating_case();
   j["joints"]["slide"] = {{"profile", "force"}, {"start", 3.0}, {"rate", 0.0}, {"constant", 200.0}};
