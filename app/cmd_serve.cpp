@@ -17,7 +17,9 @@ void register_serve_command(CLI::App& app, int& exit_code) {
   c->add_option("--port", a->port, "TCP port (0: any free one)")->capture_default_str();
   c->add_option("--bind", a->bind, "address to listen on")->capture_default_str();
   c->add_option("--out", a->out, "directory for recordings (CSV, MP4, case JSON)")->capture_default_str();
-  c->add_option("--frames", a->frames, "frame compression: jpeg or png")->capture_default_str();
+  c->add_option("--frames", a->frames, "compression of whole frames: jpeg or png")->capture_default_str();
+  c->add_option("--deltas", a->deltas, "on: after the first, only the changed tiles of a frame (raw, deflated); off: whole frames")
+      ->capture_default_str();
   c->add_option("--quality", a->quality, "JPEG quality, 1-100")->capture_default_str();
   c->add_option("--set", a->sets, "override a scalar key: --set beam.elements=16");
   c->callback([a, &exit_code] {

@@ -15,6 +15,7 @@ struct ServeArgs {
   std::string out = "out/serve";
   std::string frames = "jpeg";  // jpeg | png
   int quality = 85;             // JPEG
+  std::string deltas = "on";    // on | off: changed tiles between frames (docs/serve.md)
 };
 
 }  // namespace slidelink::app

@@ -3,6 +3,7 @@
 # by libturbojpeg0-dev (or PNG). Linked into the render module only.
 find_package(PkgConfig REQUIRED)
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)  # the changed tiles' deflate (codec.cpp)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 pkg_check_modules(SERVE_IMGUI REQUIRED IMPORTED_TARGET imgui)
@@ -12,4 +13,4 @@ target_include_directories(slidelink_serve PUBLIC ${PROJECT_SOURCE_DIR})
 set_target_properties(slidelink_serve PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(slidelink_serve
   PUBLIC slidelink_render slidelink_core
-  PRIVATE PkgConfig::HTTPLIB PkgConfig::TURBOJPEG PkgConfig::SERVE_IMGUI Threads::Threads)
+  PRIVATE PkgConfig::HTTPLIB PkgConfig::TURBOJPEG PkgConfig::SERVE_IMGUI ZLIB::ZLIB Threads::Threads)

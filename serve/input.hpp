@@ -32,6 +32,7 @@ struct InputEvent {
 struct InputBatch {
   std::uint64_t seq = 0;       // the page's number of its last event in this batch
   int width = 0, height = 0;   // the page's view size, clamped to the bounds above; 0: not sent
+  std::int64_t recv_us = 0;    // when the server took it (system clock, us since the epoch: X-Trace)
   std::vector<InputEvent> events;
 };
 

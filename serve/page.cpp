@@ -17,17 +17,19 @@ html, body { margin: 0; height: 100%; background: #16191f; color: #c8ccd4; font:
 #bar a { color: #4fd1c5; margin-left: 10px; }
 #info { color: #8a909c; }
 </style></head>
-<body><div id="view" tabindex="0"><img id="screen" alt=""></div>
+<body><div id="view" tabindex="0"><canvas id="screen"></canvas></div>
 <div id="bar"><span id="info">connecting</span><span id="downloads"></span></div>
 <script>
 "use strict";
 const BAR = 24, MAXW = 1920, MAXH = 1080;
-const cv = document.getElementById("view");  // takes the input; shows the newest frame, an <img>
+const cv = document.getElementById("view");  // takes the input
+const screen = document.getElementById("screen");  // the newest frame
+// No alpha: the frames are opaque, and the compositor need not blend them.
+const ctx = screen.getContext("2d", { alpha: false });
 const info = document.getElementById("info"), downloads = document.getElementById("downloads");
 const S = window.slidelink = { seq: 0, ack: -1, inputSeq: 0, sentAt: new Map(), latencies: [], unchanged: 0,
                                frames: 0, time: NaN, run: 0, records: 0, status: null, frameLog: [], failed: "",
                                postErrors: 0, rejected: 0 };
-const DRAW_PARAM = new URLSearchParams(location.search).get("draw");
 const AHEAD_PARAM = new URLSearchParams(location.search).get("ahead");
 history.replaceState(null, "", location.pathname);  // the token lives in the cookie from here on
 
@@ -54,6 +56,7 @@ async function flush() {
   const body = { seq: S.inputSeq, ev: queue };
   if (size !== sizeSent) body.size = [w, h];
   queue = []; sizeSent = size; inflight = true;
+  S.postAt = [body.seq, performance.now()];
   try {
     const r = await fetch("events", { method: "POST", body: JSON.stringify(body), headers: { "Content-Type": "application/json" } });
     if (r.status === 403) fail("the server refused the token (reload with the URL it printed)");
@@ -69,12 +72,15 @@ function fail(msg) { S.failed = msg; info.textContent = msg; }
 
 // Frame pixels of a mouse event (the view shows the frame at its own size when it fits).
 function pos(e) {
-  const r = cv.getBoundingClientRect(), img = document.getElementById("screen");
-  const fw = img.naturalWidth || img.width || r.width, fh = img.naturalHeight || img.height || r.height;
+  const r = cv.getBoundingClientRect();
+  const fw = screen.width || r.width, fh = screen.height || r.height;
   return [(e.clientX - r.left) * fw / r.width, (e.clientY - r.top) * fh / r.height];
 }
 function mods(e) { return (e.ctrlKey ? 1 : 0) | (e.shiftKey ? 2 : 0) | (e.altKey ? 4 : 0) | (e.metaKey ? 8 : 0); }
-cv.addEventListener("mousemove", e => push(["m", ...pos(e)], e.timeStamp));
+// pointerrawupdate (a secure context's, as 127.0.0.1's) comes as the move happens; mousemove waits
+// for the next animation frame (Chromium aligns it to rAF: 12 ms of the latency, docs/serve.md).
+if ("onpointerrawupdate" in window) cv.addEventListener("pointerrawupdate", e => push(["m", ...pos(e)], e.timeStamp));
+else cv.addEventListener("mousemove", e => push(["m", ...pos(e)], e.timeStamp));
 cv.addEventListener("mouseleave", e => push(["m", -1, -1], e.timeStamp));
 cv.addEventListener("mousedown", e => { cv.focus(); push(["m", ...pos(e)], e.timeStamp); push(["b", e.button, 1, mods(e)], e.timeStamp); e.preventDefault(); });
 window.addEventListener("mouseup", e => push(["b", e.button, 0, mods(e)], e.timeStamp));
@@ -118,41 +124,45 @@ async function refreshStatus() {
   } catch (e) {}
 }
 
-// A frame on screen: drawn on a canvas from createImageBitmap (?draw=bitmap)
-// or decoded by an <img> off the page and swapped in (?draw=img), the
-// default by the measurement in docs/serve.md.
-const DRAW = DRAW_PARAM === "img" ? "img" : "bitmap";
 // ?ahead=1: ask for the next frame before this one is shown; the same latency
 // and no more fps in alternated runs (docs/serve.md), so off by default.
 const AHEAD = AHEAD_PARAM === "1";
-async function show(blob) {
-  if (DRAW === "bitmap") {
-    let c = document.getElementById("screen");
-    if (c.tagName !== "CANVAS") { const n = document.createElement("canvas"); n.id = "screen"; c.replaceWith(n); c = n; }
-    const bmp = await createImageBitmap(blob).catch(() => null);
-    if (!bmp) return false;
-    if (c.width !== bmp.width || c.height !== bmp.height) { c.width = bmp.width; c.height = bmp.height; }
-    c.getContext("2d").drawImage(bmp, 0, 0);
-    bmp.close();
-    return true;
+// A whole frame (JPEG or PNG) onto the canvas.
+async function showWhole(blob) {
+  const bmp = await createImageBitmap(blob).catch(() => null);
+  if (!bmp) return false;
+  if (screen.width !== bmp.width || screen.height !== bmp.height) { screen.width = bmp.width; screen.height = bmp.height; }
+  ctx.drawImage(bmp, 0, 0);
+  bmp.close();
+  return true;
+}
+// The changed tiles of a frame (serve/codec.hpp: "SLT1", u32 width, height,
+// count, count x u16 x, y, w, h, then their RGBA rows), over the frame before.
+function showTiles(ab) {
+  const dv = new DataView(ab);
+  if (ab.byteLength < 16 || dv.getUint32(0) !== 0x534c5431) return false;
+  const w = dv.getUint32(4, true), h = dv.getUint32(8, true), n = dv.getUint32(12, true);
+  if (screen.width !== w || screen.height !== h || ab.byteLength < 16 + 8 * n) return false;
+  let off = 16 + 8 * n;
+  for (let i = 0; i < n; i++) {
+    const o = 16 + 8 * i, x = dv.getUint16(o, true), y = dv.getUint16(o + 2, true);
+    const tw = dv.getUint16(o + 4, true), th = dv.getUint16(o + 6, true), len = tw * th * 4;
+    if (!tw || !th || off + len > ab.byteLength) return false;
+    ctx.putImageData(new ImageData(new Uint8ClampedArray(ab, off, len), tw, th), x, y);
+    off += len;
   }
-  const url = URL.createObjectURL(blob), img = new Image();
-  img.id = "screen"; img.alt = ""; img.src = url;
-  try { await img.decode(); } catch (e) { URL.revokeObjectURL(url); return false; }
-  const old = document.getElementById("screen");
-  old.replaceWith(img);
-  if (old.src && old.src.startsWith("blob:")) URL.revokeObjectURL(old.src);
   return true;
 }
 
 function poll() {
-  return fetch("frame?after=" + S.seq + (S.ack >= 0 ? "&ack=" + S.ack : ""), { cache: "no-store" })
+  return fetch("frame?tiles=1&after=" + S.seq + (S.ack >= 0 ? "&ack=" + S.ack : ""), { cache: "no-store" })
     .then(r => r, () => null);
 }
 async function frames() {
   let pending = poll();
   for (;;) {
     const r = await pending;
+    const head = performance.now();
     if (!r) { info.textContent = "disconnected, retrying"; await sleep(1000); pending = poll(); continue; }
     if (r.status === 403) return fail("the server refused the token (reload with the URL it printed)");
     const input = +r.headers.get("X-Input");
@@ -164,12 +174,15 @@ async function frames() {
       continue;
     }
     if (r.status !== 200) { await sleep(500); pending = poll(); continue; }
-    let blob;
-    try { blob = await r.blob(); } catch (e) { pending = poll(); continue; }
+    const tiles = r.headers.get("Content-Type") === "application/x-slidelink-tiles";
+    let body;
+    try { body = await (tiles ? r.arrayBuffer() : r.blob()); } catch (e) { pending = poll(); continue; }
+    const bodyAt = performance.now();
     const seq = +r.headers.get("X-Seq");
     S.seq = Math.max(S.seq, seq); S.ack = input;
     if (AHEAD) pending = poll();
-    const shown = await show(blob);
+    const shown = tiles ? showTiles(body) : await showWhole(body);
+    if (!shown) S.seq = 0;  // not on screen: the next frame comes whole
     if (!AHEAD) pending = poll();
     if (!shown) continue;
     const now = performance.now();
@@ -177,7 +190,11 @@ async function frames() {
     S.time = +r.headers.get("X-Time");
     cv.style.cursor = r.headers.get("X-Cursor") || "default";
     const cost = (r.headers.get("X-Cost-Ms") || "0/0").split("/").map(Number);
-    S.frameLog.push({ at: now, t: S.time, bytes: blob.size, decode: now - now0, render: cost[0], encode: cost[1] });
+    // Where the latency went (docs/serve.md): the page's stamps and the server's (X-Trace), ms since timeOrigin.
+    const tr = (r.headers.get("X-Trace") || "").split(",").map(v => +v / 1e3 - performance.timeOrigin);
+    const ev = S.sentAt.get(input), post = S.postAt && S.postAt[0] === input ? S.postAt[1] : NaN;
+    S.frameLog.push({ at: now, t: S.time, bytes: +r.headers.get("X-Bytes"), raw: tiles ? body.byteLength : body.size, tiles, decode: now - now0, render: cost[0], encode: cost[1],
+                      trace: [ev, post, ...tr, head, bodyAt, now] });
     if (S.frameLog.length > 2000) S.frameLog.splice(0, 1000);
     for (const s of [...S.sentAt.keys()]) if (s <= input) { S.latencies.push(now - S.sentAt.get(s)); S.sentAt.delete(s); }
     const run = +r.headers.get("X-Run"), recs = +r.headers.get("X-Records");

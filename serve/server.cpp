@@ -113,6 +113,7 @@ int serve_main(const app::ServeArgs& a) {
   if (a.port < 0 || a.port > 65535) return fail("--port must be in [0, 65535]", 2);
   if (a.frames != "jpeg" && a.frames != "png") return fail("--frames must be jpeg or png", 2);
   if (a.quality < 1 || a.quality > 100) return fail("--quality must be in [1, 100]", 2);
+  if (a.deltas != "on" && a.deltas != "off") return fail("--deltas must be on or off", 2);
   std::shared_ptr<const nlohmann::json> source;
   std::string name;
   try {
@@ -137,6 +138,7 @@ int serve_main(const app::ServeArgs& a) {
   so.out_dir = a.out;
   so.codec = a.frames == "png" ? FrameCodec::png : FrameCodec::jpeg;
   so.jpeg_quality = a.quality;
+  so.deltas = a.deltas == "on";
   Session session(*source, name, so);
 
   httplib::Server svr;
@@ -198,6 +200,7 @@ int serve_main(const app::ServeArgs& a) {
   });
   svr.Get("/frame", [&](const httplib::Request& req, httplib::Response& res) {
     std::uint64_t after = 0, ack = UINT64_MAX;
+    const bool tiles = req.has_param("tiles") && req.get_param_value("tiles") == "1";
     if ((req.has_param("after") && !parse_u64(req.get_param_value("after"), after)) ||
         (req.has_param("ack") && !parse_u64(req.get_param_value("ack"), ack)))
       return plain(res, 400, "400 Bad Request: after and ack are frame and event numbers");
@@ -218,7 +221,15 @@ int serve_main(const app::ServeArgs& a) {
     res.set_header("X-Cursor", f.cursor);
     std::snprintf(t, sizeof t, "%.2f/%.2f", f.render_ms, f.encode_ms);
     res.set_header("X-Cost-Ms", t);  // render/encode, for the measurements in docs/serve.md
-    res.set_content(f.bytes, f.mime);
+    const auto sent_us = std::chrono::duration_cast<std::chrono::microseconds>(
+                             std::chrono::system_clock::now().time_since_epoch()).count();
+    res.set_header("X-Trace", std::to_string(f.recv_us) + "," + std::to_string(f.wake_us) + "," +
+                                  std::to_string(f.drawn_us) + "," + std::to_string(f.encoded_us) + "," +
+                                  std::to_string(sent_us));
+    const FrameBody b = session.body(f, after, tiles);
+    if (b.deflated) res.set_header("Content-Encoding", "deflate");
+    res.set_header("X-Bytes", std::to_string(b.bytes->size()));  // on the wire
+    res.set_content(*b.bytes, b.mime);
   });
   svr.Post("/events", [&](const httplib::Request& req, httplib::Response& res) {
     std::string err;

@@ -34,6 +34,11 @@ using render::SceneRenderer;
 
 double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
+std::int64_t epoch_us() {
+  return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
 // Thrown from the run's observer when a newer edit supersedes it.
 struct Superseded {};
 
@@ -185,7 +190,10 @@ struct Session::Impl {
   PanelState ps;
   InputState input;
   Layout layout;
-  Image img, sent;
+  Image img;
+  std::shared_ptr<const Image> sent;  // the last published frame's pixels
+  std::mutex whole_mu;                // whole_encoder, used by the HTTP handlers
+  std::unique_ptr<FrameEncoder> whole_encoder;
   std::unique_ptr<FrameEncoder> encoder;
   std::unique_ptr<RecordJob> job;
   std::uint64_t seq = 0, input_taken = 0;
@@ -193,10 +201,12 @@ struct Session::Impl {
   Clock::time_point last_frame = Clock::now(), last_tick = Clock::now(), last_paint = Clock::now();
   const char* cursor = "default";
   double render_ms = 0.0;  // the last rasterised frame's
+  std::int64_t recv_us = 0, wake_us = 0, drawn_us = 0;  // the last input's trace (Frame)
 
   Impl(json j, std::string n, SessionOptions o) : opt(std::move(o)), name(std::move(n)) {
     ps.draft = j;
     encoder = std::make_unique<FrameEncoder>(opt.codec, opt.jpeg_quality);
+    whole_encoder = std::make_unique<FrameEncoder>(opt.codec, opt.jpeg_quality);
     run_job = std::move(j);
     run_thread = std::thread([this] { run_loop(); });
     render_thread = std::thread([this] { render_loop(); });
@@ -412,13 +422,21 @@ struct Session::Impl {
     job.reset();  // an unfinished MP4's temporary goes with its sink
   }
 
-  void publish(bool changed) {
+  // `tiles`: where img differs from sent, when `based` (same size, a frame before it).
+  void publish(bool changed, bool based, const std::vector<TileRect>& tiles) {
     std::shared_ptr<Frame> f;
     if (changed) {
       f = std::make_shared<Frame>();
       const auto t0 = Clock::now();
-      encoder->encode(img, f->bytes);
+      auto pixels = std::make_shared<const Image>(img);
+      if (opt.deltas && based) {
+        encode_tiles(img, tiles, f->delta);
+        f->base = seq;  // the render thread's own counter: the frame sent before this one
+      } else {  // no page takes tiles from this one: whole at once, as before
+        std::call_once(f->whole_once, [&] { encoder->encode(img, f->whole); });
+      }
       f->encode_ms = 1e3 * seconds(Clock::now() - t0);
+      f->recv_us = recv_us, f->wake_us = wake_us, f->drawn_us = drawn_us, f->encoded_us = epoch_us();
       f->render_ms = render_ms;
       f->mime = encoder->mime();
       f->width = img.width, f->height = img.height;
@@ -426,7 +444,8 @@ struct Session::Impl {
       f->run = shown ? shown->gen : 0;
       f->input = input_taken;
       f->cursor = cursor;
-      sent = img;
+      f->pixels = pixels;
+      sent = std::move(pixels);
     }
     json snap = status_json();
     std::lock_guard lk(mu);
@@ -502,6 +521,7 @@ struct Session::Impl {
       const int w = view_w, h = view_h;
       const bool watched = demand();
       lk.unlock();
+      if (!batches.empty()) recv_us = batches.back().recv_us, wake_us = epoch_us();
 
       const bool got_run = done != nullptr;  // done is moved into shown below
       try {
@@ -553,10 +573,13 @@ struct Session::Impl {
           const bool drew = ui_frame(true);
           last_paint = Clock::now();
           render_ms = 1e3 * seconds(last_paint - t_render);
-          const bool changed = drew && (sent.rgba.size() != img.rgba.size() ||
-                                        std::memcmp(sent.rgba.data(), img.rgba.data(), img.rgba.size()) != 0);
+          drawn_us = epoch_us();
+          const bool based = drew && sent && sent->width == img.width && sent->height == img.height;
+          std::vector<TileRect> tiles;
+          if (based) tiles = changed_tiles(*sent, img);
+          const bool changed = drew && (!based || !tiles.empty());
           settle = changed && settle > 0 ? settle - 1 : 0;
-          publish(changed);
+          publish(changed, based, tiles);
           dirty = false;
         } else if (had_input || got_run || want_rerun || want_record) {  // no picture, but GET /status sees it
           json snap = status_json();
@@ -594,6 +617,7 @@ void Session::stop() { impl_->stop(); }
 
 void Session::push(InputBatch b) {
   std::lock_guard lk(impl_->mu);
+  b.recv_us = epoch_us();
   if (b.width > 0) impl_->view_w = b.width, impl_->view_h = b.height;
   impl_->inbox.push_back(std::move(b));
   impl_->wake.notify_all();
@@ -616,6 +640,15 @@ FrameWait Session::wait_frame(std::uint64_t after_frame, std::uint64_t after_inp
   }
   r.input = I.acked_input;
   return r;
+}
+
+FrameBody Session::body(const Frame& f, std::uint64_t have, bool tiles) {
+  if (tiles && f.base != 0 && f.base == have) return FrameBody{&f.delta, kTilesMime, true};
+  std::call_once(f.whole_once, [&] {
+    std::lock_guard lk(impl_->whole_mu);
+    impl_->whole_encoder->encode(*f.pixels, f.whole);
+  });
+  return FrameBody{&f.whole, f.mime, false};
 }
 
 json Session::status() const {

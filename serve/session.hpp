@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -24,22 +25,39 @@ struct SessionOptions {
   std::string out_dir = "out/serve";  // recordings
   FrameCodec codec = FrameCodec::jpeg;
   int jpeg_quality = 85;
+  bool deltas = true;         // changed tiles to a page that asks for them (codec.hpp); else whole frames
   int record_fps = 30;        // MP4 recordings
   double max_fps = 60.0;      // playback frames per second, at most
 };
 
-// One picture as published to the page.
+// One picture as published to the page: whole (compressed by the codec, on
+// first demand) or as its changed tiles from the frame before (`base`).
 struct Frame {
   std::uint64_t seq = 0;    // 1, 2, ... in publication order
   std::uint64_t input = 0;  // the page's last event drawn into it
-  std::string bytes;        // compressed image
-  const char* mime = "image/jpeg";
+  std::shared_ptr<const render::Image> pixels;
+  std::uint64_t base = 0;   // the frame `delta` changes into this one (0: none)
+  std::string delta;        // encode_tiles() from base
+  mutable std::once_flag whole_once;
+  mutable std::string whole;  // the codec's image, once a page asked for it whole
+  const char* mime = "image/jpeg";  // whole's
   int width = 0, height = 0;
   double t = 0.0;           // simulated time shown [s]
   std::uint64_t run = 0;    // the run shown (0: none yet)
   int records = 0;          // recordings finished so far
   std::string cursor = "default";  // the CSS cursor ImGui asks for
   double render_ms = 0.0, encode_ms = 0.0;  // its cost on the render thread (wall)
+  // Where its input's latency went (system clock, us since the epoch, as the
+  // page's performance.timeOrigin): the input's batch taken by the server, the
+  // render thread awake for it, rasterised, encoded (docs/serve.md). 0: none.
+  std::int64_t recv_us = 0, wake_us = 0, drawn_us = 0, encoded_us = 0;
+};
+
+// What a frame request is answered with.
+struct FrameBody {
+  const std::string* bytes = nullptr;
+  const char* mime = "";
+  bool deflated = false;  // Content-Encoding: deflate
 };
 
 struct FrameWait {
@@ -72,6 +90,9 @@ class Session {
   // if something changed), or for input newer than `after_input` that
   // changed nothing on screen.
   FrameWait wait_frame(std::uint64_t after_frame, std::uint64_t after_input, std::chrono::milliseconds timeout);
+  // `f` for a page that has frame `have` on screen: its tiles from there
+  // when the page takes tiles and has the frame they change, else whole.
+  FrameBody body(const Frame& f, std::uint64_t have, bool tiles);
   nlohmann::json status() const;
   void rerun();   // reruns the case as edited
   void record();  // records the run shown (nothing without one, or while one records)

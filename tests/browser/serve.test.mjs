@@ -118,12 +118,44 @@ try {
                           encode_ms: +quantile(dragLog.map(f => f.encode), 0.5).toFixed(2),
                           browser_decode_draw_ms: +quantile(dragLog.map(f => f.decode), 0.5).toFixed(2),
                           kb: +quantile(dragLog.map(f => f.bytes / 1024), 0.5).toFixed(1) };
+  // The median of each hop (docs/serve.md): event -> POST -> server took it -> render thread awake ->
+  // rasterised -> encoded -> answered -> page has the headers -> the body -> on the canvas.
+  const hops = ["post", "recv", "wake", "drawn", "encoded", "sent", "head", "body", "shown"];
+  results.hops_ms = {};
+  hops.forEach((h, i) => {
+    const d = dragLog.map(f => f.trace && f.trace[i + 1] - f.trace[i]).filter(v => Number.isFinite(v));
+    results.hops_ms[h] = +quantile(d, 0.5).toFixed(2);
+  });
+  console.log("     hops (medians, ms): " + JSON.stringify(results.hops_ms));
   const after = await S();
   results.latency_ms = { samples: lat.length, median: +quantile(lat, 0.5).toFixed(1), p99: +quantile(lat, 0.99).toFixed(1),
                          max: +Math.max(...lat).toFixed(1) };
   check(after.time > before.time + 0.5, `dragging the timeline moves the time shown (${before.time} -> ${after.time} s)`);
   check(after.seq > before.seq + steps / 2, `and sends new frames (${after.seq - before.seq})`);
   check(lat.length >= steps / 2, `latency samples: ${lat.length}`);
+  // The drag's frames come as changed tiles (serve/codec.hpp) unless SERVE_ARGS turns them off, and the
+  // canvas they build is the server's frame (compared with it whole: JPEG's loss, no tile out of place).
+  const tiled = dragLog.filter(f => f.tiles).length;
+  results.drag_frames.tiled = tiled;
+  if (!/--deltas off/.test(process.env.SERVE_ARGS || "")) check(tiled >= dragLog.length - 2, `frames as changed tiles: ${tiled} of ${dragLog.length}`);
+  await sleep(300);
+  const same = await page.evaluate(async () => {
+    const S = window.slidelink, st = await (await fetch("status", { cache: "no-store" })).json();
+    const r = await fetch("frame?after=" + (st.frame - 1), { cache: "no-store" });  // whole: no tiles=1
+    const bmp = await createImageBitmap(await r.blob());
+    const c = new OffscreenCanvas(bmp.width, bmp.height), x = c.getContext("2d");
+    x.drawImage(bmp, 0, 0);
+    const a = x.getImageData(0, 0, bmp.width, bmp.height).data;
+    const s = document.getElementById("screen"), b = s.getContext("2d").getImageData(0, 0, s.width, s.height).data;
+    let sum = 0, far = 0;
+    for (let i = 0; i < a.length; i += 4) {
+      const d = Math.max(Math.abs(a[i] - b[i]), Math.abs(a[i + 1] - b[i + 1]), Math.abs(a[i + 2] - b[i + 2]));
+      sum += d; if (d > 64) far++;
+    }
+    return { seq: S.seq, frame: st.frame, shown: +r.headers.get("X-Seq"), mean: sum / (a.length / 4), far: far / (a.length / 4) };
+  });
+  check(same.shown === same.seq && same.mean < 3 && same.far < 0.002,
+        `the canvas is the server's frame ${same.shown} (page ${same.seq}): mean difference ${same.mean.toFixed(2)}, ${(100 * same.far).toFixed(3)}% of pixels far off`);
   console.log(`     input to frame at ${W}x${H}: median ${results.latency_ms.median} ms, p99 ${results.latency_ms.p99} ms ` +
               `(server render ${results.drag_frames.render_ms} + encode ${results.drag_frames.encode_ms} ms, browser ` +
               `${results.drag_frames.browser_decode_draw_ms} ms, ${results.drag_frames.kb} KB; load ${results.load_before.toFixed(1)})`);
@@ -172,7 +204,15 @@ try {
   for (const name of links) {
     await page.click(`#downloads a[download="${name}"]`);
   }
-  for (let i = 0; i < 100 && links.some(n => !fs.existsSync(path.join(dl, n))); i++) await sleep(100);
+  // Done when each file is there, not empty, no .crdownload is left and the sizes hold still (a loaded machine
+  // showed a file of 0 bytes at first).
+  const sizes = () => links.map(n => (fs.existsSync(path.join(dl, n)) ? fs.statSync(path.join(dl, n)).size : 0)).join(",");
+  for (let i = 0, last = ""; i < 200; i++) {
+    const now = sizes();
+    if (now === last && !now.split(",").includes("0") && !fs.readdirSync(dl).some(f => f.endsWith(".crdownload"))) break;
+    last = now;
+    await sleep(100);
+  }
   const [csvName, mp4Name, jsonName] = links;
   check(links.every(n => fs.existsSync(path.join(dl, n))), "the browser downloaded all three");
   const csv = fs.readFileSync(path.join(dl, csvName));

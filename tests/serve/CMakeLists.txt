@@ -2,13 +2,14 @@
 # a process (token, 400/413, idle frames and CPU, 100 connections, a
 # recording against `slidelink run`, SIGTERM mid-recording).
 find_package(PkgConfig REQUIRED)
+find_package(ZLIB REQUIRED)
 pkg_check_modules(TEST_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 pkg_check_modules(TEST_TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 pkg_check_modules(TEST_IMGUI REQUIRED IMPORTED_TARGET imgui)
 add_executable(test_serve main.cpp test_serve_units.cpp test_serve_process.cpp)
 set_source_files_properties(test_serve_process.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)  # httplib.h's <resolv.h>
 target_link_libraries(test_serve PRIVATE slidelink_serve doctest::doctest
-  PkgConfig::TEST_HTTPLIB PkgConfig::TEST_TURBOJPEG PkgConfig::TEST_IMGUI)
+  PkgConfig::TEST_HTTPLIB PkgConfig::TEST_TURBOJPEG PkgConfig::TEST_IMGUI ZLIB::ZLIB)
 target_include_directories(test_serve PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(test_serve PRIVATE SLIDELINK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SLIDELINK_BINARY="$<TARGET_FILE:slidelink>")

@@ -3,6 +3,9 @@
 #include <doctest/doctest.h>
 #include <imgui.h>
 #include <turbojpeg.h>
+#include <zlib.h>
+
+#include <cstring>
 
 #include <cstdio>
 #include <filesystem>
@@ -183,6 +186,44 @@ TEST_CASE("frame codecs: JPEG decodes to the picture within its loss, PNG exactl
     for (int x = 0; x < 64; ++x) same = same && colour_distance2(back.at(x, y), img.at(x, y)) == 0;
   CHECK(same);
   CHECK_THROWS(FrameEncoder(FrameCodec::jpeg, 0));
+}
+
+TEST_CASE("changed tiles: only the 32x32 tiles that differ, runs merged, and they rebuild the frame exactly") {
+  using slidelink::render::Image;
+  Image a(100, 70);  // not a multiple of the tile: edge tiles are partial
+  for (std::size_t i = 0; i < a.rgba.size(); ++i) a.rgba[i] = static_cast<std::uint8_t>(i * 2654435761u >> 24);
+  CHECK(changed_tiles(a, a).empty());
+  Image b = a;
+  b.set(5, 5, {1, 2, 3, 255});      // tile (0, 0)
+  b.set(40, 10, {9, 9, 9, 255});    // tile (1, 0): merged with (0, 0)
+  b.set(99, 69, {7, 7, 7, 255});    // the corner tile (3, 2): 4 x 6 px
+  const auto r = changed_tiles(a, b);
+  REQUIRE(r.size() == 2);
+  CHECK((r[0].x == 0 && r[0].y == 0 && r[0].w == 64 && r[0].h == 32));
+  CHECK((r[1].x == 96 && r[1].y == 64 && r[1].w == 4 && r[1].h == 6));
+  CHECK_THROWS(changed_tiles(a, Image(10, 10)));
+
+  std::string z;
+  encode_tiles(b, r, z);
+  std::vector<unsigned char> raw(1 << 16);
+  uLongf n = raw.size();
+  REQUIRE(uncompress(raw.data(), &n, reinterpret_cast<const Bytef*>(z.data()), z.size()) == Z_OK);
+  raw.resize(n);
+  auto u32 = [&](std::size_t o) { return raw[o] | raw[o + 1] << 8 | raw[o + 2] << 16 | std::uint32_t(raw[o + 3]) << 24; };
+  auto u16 = [&](std::size_t o) { return static_cast<int>(raw[o] | raw[o + 1] << 8); };
+  REQUIRE(std::memcmp(raw.data(), "SLT1", 4) == 0);
+  CHECK(u32(4) == 100);
+  CHECK(u32(8) == 70);
+  REQUIRE(u32(12) == 2);
+  Image c = a;  // the page's canvas: the frame before, then the tiles over it
+  std::size_t off = 16 + 8 * 2;
+  for (int k = 0; k < 2; ++k) {
+    const int x = u16(16 + 8 * k), y = u16(18 + 8 * k), w = u16(20 + 8 * k), h = u16(22 + 8 * k);
+    for (int row = 0; row < h; ++row, off += static_cast<std::size_t>(w) * 4)
+      std::memcpy(&c.rgba[(static_cast<std::size_t>(y + row) * 100 + x) * 4], &raw[off], static_cast<std::size_t>(w) * 4);
+  }
+  CHECK(off == raw.size());
+  CHECK(c.rgba == b.rgba);
 }
 
 }  // TEST_SUITE
