@@ -154,9 +154,22 @@ function showTiles(ab) {
   return true;
 }
 
+// The frame request by XMLHttpRequest (the whole body at its load event) or,
+// with ?xhr=0, by fetch (headers first, then the body read: a hop more, docs/serve.md).
+const XHR = new URLSearchParams(location.search).get("xhr") !== "0";
 function poll() {
-  return fetch("frame?tiles=1&after=" + S.seq + (S.ack >= 0 ? "&ack=" + S.ack : ""), { cache: "no-store" })
-    .then(r => r, () => null);
+  const url = "frame?tiles=1&after=" + S.seq + (S.ack >= 0 ? "&ack=" + S.ack : "");
+  if (!XHR) return fetch(url, { cache: "no-store" }).then(r => r, () => null);
+  return new Promise(resolve => {
+    const x = new XMLHttpRequest();
+    x.open("GET", url);
+    x.responseType = "arraybuffer";
+    x.onload = () => resolve({ status: x.status, headers: { get: n => x.getResponseHeader(n) },
+                               arrayBuffer: async () => x.response,
+                               blob: async () => new Blob([x.response], { type: x.getResponseHeader("Content-Type") || "" }) });
+    x.onerror = x.onabort = x.ontimeout = () => resolve(null);
+    x.send();
+  });
 }
 async function frames() {
   let pending = poll();

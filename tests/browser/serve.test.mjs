@@ -74,7 +74,8 @@ try {
   page.on("pageerror", e => check(false, "page error: " + e.message));
   const t0 = Date.now();
   await page.goto(base + "?token=" + token + (process.env.SERVE_DRAW ? "&draw=" + process.env.SERVE_DRAW : "") +
-                  (process.env.SERVE_AHEAD ? "&ahead=" + process.env.SERVE_AHEAD : ""));
+                  (process.env.SERVE_AHEAD ? "&ahead=" + process.env.SERVE_AHEAD : "") +
+                  (process.env.SERVE_QUERY ? "&" + process.env.SERVE_QUERY : ""));
   await page.waitForFunction(() => window.slidelink.frames > 0 && window.slidelink.status && window.slidelink.status.layout &&
                                    window.slidelink.status.layout.time, { timeout: 30000 });
   results.first_frame_ms = Date.now() - t0;
