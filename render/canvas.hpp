@@ -59,6 +59,11 @@ class Canvas {
   // time step in begin(), before ImGui's new frame. Without it every frame
   // has no mouse and a 1/30 s step.
   void set_input(std::function<void(ImGuiIO&)> f);
+  // Interactive use: end_if_changed() rasterises only the 64x64 tiles whose
+  // triangles (in drawing order), clip rectangles and clears differ from the
+  // last frame it drew, the rest of the buffer kept (a timeline drag changes
+  // a fifth of a 720p frame; docs/serve.md). end() always draws everything.
+  void set_partial(bool on);
 
  private:
   struct Impl;

@@ -290,6 +290,9 @@ struct Session::Impl {
     if (canvas && canvas->width() == w && canvas->height() == h) return;
     canvas.reset();  // one GL context at a time for the view
     canvas = std::make_unique<Canvas>(w, h, render::font_px_for(h));
+    // Only the changed tiles rasterised (docs/serve.md); SLIDELINK_SERVE_FULL_RASTER=1 draws every frame whole.
+    static const bool full = std::getenv("SLIDELINK_SERVE_FULL_RASTER") && std::string(std::getenv("SLIDELINK_SERVE_FULL_RASTER")) == "1";
+    canvas->set_partial(!full);
     canvas->set_input([this](ImGuiIO& io) {
       const auto now = Clock::now();
       const float dt = static_cast<float>(std::clamp(seconds(now - last_frame), 1e-4, 0.25));

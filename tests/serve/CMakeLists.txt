@@ -6,7 +6,7 @@ find_package(ZLIB REQUIRED)
 pkg_check_modules(TEST_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 pkg_check_modules(TEST_TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 pkg_check_modules(TEST_IMGUI REQUIRED IMPORTED_TARGET imgui)
-add_executable(test_serve main.cpp test_serve_units.cpp test_serve_process.cpp)
+add_executable(test_serve main.cpp test_serve_units.cpp test_serve_partial.cpp test_serve_process.cpp)
 set_source_files_properties(test_serve_process.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)  # httplib.h's <resolv.h>
 target_link_libraries(test_serve PRIVATE slidelink_serve doctest::doctest
   PkgConfig::TEST_HTTPLIB PkgConfig::TEST_TURBOJPEG PkgConfig::TEST_IMGUI ZLIB::ZLIB)
