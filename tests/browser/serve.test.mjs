@@ -126,6 +126,8 @@ try {
   hops.forEach((h, i) => {
     const d = dragLog.map(f => f.trace && f.trace[i + 1] - f.trace[i]).filter(v => Number.isFinite(v));
     results.hops_ms[h] = +quantile(d, 0.5).toFixed(2);
+    results.hops_p99_ms = results.hops_p99_ms || {};
+    results.hops_p99_ms[h] = +quantile(d, 0.99).toFixed(2);
   });
   console.log("     hops (medians, ms): " + JSON.stringify(results.hops_ms));
   const after = await S();
@@ -157,6 +159,11 @@ try {
   });
   check(same.shown === same.seq && same.mean < 3 && same.far < 0.002,
         `the canvas is the server's frame ${same.shown} (page ${same.seq}): mean difference ${same.mean.toFixed(2)}, ${(100 * same.far).toFixed(3)}% of pixels far off`);
+  // The issue's targets (median < 30 ms, p99 < 80 ms) are reported, not asserted: a shared 2-core runner
+  // misses them by load alone. Asserted: a regression guard, 3x and more above what this code measures
+  // at load 10 (docs/serve.md), against gross regressions (a frame path that stalls, a render every move twice).
+  check(results.latency_ms.median < 100 && results.latency_ms.p99 < 500,
+        `input to frame within the regression guard (median ${results.latency_ms.median} < 100 ms, p99 ${results.latency_ms.p99} < 500 ms)`);
   console.log(`     input to frame at ${W}x${H}: median ${results.latency_ms.median} ms, p99 ${results.latency_ms.p99} ms ` +
               `(server render ${results.drag_frames.render_ms} + encode ${results.drag_frames.encode_ms} ms, browser ` +
               `${results.drag_frames.browser_decode_draw_ms} ms, ${results.drag_frames.kb} KB; load ${results.load_before.toFixed(1)})`);
@@ -250,6 +257,7 @@ try {
                        decode_ms_median: +quantile(log.map(f => f.decode), 0.5).toFixed(2),
                        render_ms_median: +quantile(log.map(f => f.render), 0.5).toFixed(2), load: os.loadavg()[0] };
   check(runs1 - runs0 >= 5, `reruns finished while playing: ${runs1 - runs0}`);
+  check(results.playback.fps >= 8, `playback within the regression guard (${results.playback.fps} >= 8 fps; the target, 30, is reported)`);
   console.log(`     playback ${results.playback.fps} fps at ${W}x${H} during ${runs1 - runs0} reruns`);
   await page.screenshot({ path: path.join(artifacts, "serve_playing.png") });
   await page.mouse.click(...centre(play));  // pause
