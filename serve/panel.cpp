@@ -231,7 +231,9 @@ PanelActions draw_panel(PanelState& s, const PanelView& v, Layout& layout) {
     ed.joint("theta2", "rad");
     ImGui::TreePop();
   }
-  if (ImGui::TreeNode("solver")) {
+  const bool solver_open = ImGui::TreeNode("solver");
+  mark("solver");  // the browser test opens it to scroll the panel by the wheel
+  if (solver_open) {
     static const std::vector<std::string> methods = method_names();
     ed.choice("method", "/solver", "method", methods, true, "");
     ed.number("dt [s]", "/solver/dt", 1e-3, "%.4g");

@@ -169,6 +169,29 @@ try {
               `${results.drag_frames.browser_decode_draw_ms} ms, ${results.drag_frames.kb} KB; load ${results.load_before.toFixed(1)})`);
   await page.screenshot({ path: path.join(artifacts, "serve_scrubbed.png") });
 
+  // --- the mouse wheel scrolls the panel, once "solver" is open and it is taller than the view
+  const waitLayout = async (pred, what) => {
+    for (let i = 0; i < 100; i++) { const l = (await status()).layout; if (pred(l)) return l; await sleep(50); }
+    throw new Error("the panel's layout did not change: " + what);
+  };
+  const rec0 = await layout("record");
+  await page.mouse.click(...centre(await layout("solver")));
+  await acked();
+  const opened = await waitLayout(l => l.record[1] > rec0[1] + 20, "solver opened");
+  const seqWheel = (await S()).seq;
+  await page.mouse.move(...centre(opened.solver));
+  await page.mouse.wheel({ deltaY: 300 });
+  await acked();
+  const scrolled = await waitLayout(l => l.record[1] < opened.record[1] - 20, "scrolled by the wheel");
+  check(scrolled.record[1] < opened.record[1] - 20 && (await S()).seq > seqWheel,
+        `the wheel scrolls the panel (Record from y ${opened.record[1].toFixed(0)} to ${scrolled.record[1].toFixed(0)} px, a new frame)`);
+  await page.mouse.wheel({ deltaY: -300 });
+  await acked();
+  const back = await waitLayout(l => Math.abs(l.record[1] - opened.record[1]) < 1, "scrolled back");
+  await page.mouse.click(...centre(back.solver));  // closed again: the panel as it was
+  await acked();
+  await waitLayout(l => Math.abs(l.record[1] - rec0[1]) < 1, "solver closed");
+
   // --- change the end mass in the panel by mouse and keyboard: a rerun, a different trace
   const st0 = await status();
   const em = st0.layout.end_mass;
