@@ -301,7 +301,7 @@ try {
   console.log("     status at the failure: " + JSON.stringify(await status().catch(() => ({}))).slice(0, 600));
   if (page) console.log("     page: " + JSON.stringify(await page.evaluate(() => ({ postErrors: window.slidelink.postErrors,
     rejected: window.slidelink.rejected, pending: window.slidelink.sentAt.size, inputSeq: window.slidelink.inputSeq,
-    ack: window.slidelink.ack }))).catch(() => ({})));
+    ack: window.slidelink.ack })).catch(() => ({}))));
 } finally {
   await browser.close();
 }

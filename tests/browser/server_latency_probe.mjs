@@ -11,7 +11,9 @@ const [, port, token] = /:(\d+)\/\?token=([0-9a-f]+)/.exec(line);
 const base = `http://127.0.0.1:${port}/`, H = { Authorization: "token " + token };
 let seq = 0, frame = 0, ack = 0;
 const post = ev => fetch(base + "events", { method: "POST", headers: H, body: JSON.stringify({ seq: ++seq, size: [1280, 720], ev }) });
-const next = () => fetch(base + `frame?after=${frame}&ack=${ack}`, { headers: H }).then(async r => {
+// TILES=1: ask for the changed tiles, as the page does (serve/codec.hpp); else whole frames.
+const tiles = process.env.TILES === "1" ? "&tiles=1" : "";
+const next = () => fetch(base + `frame?after=${frame}&ack=${ack}${tiles}`, { headers: H }).then(async r => {
   const body = await r.arrayBuffer(); ack = +r.headers.get("X-Input");
   if (r.status === 200) frame = +r.headers.get("X-Seq");
   return { status: r.status, cost: r.headers.get("X-Cost-Ms"), bytes: body.byteLength };
