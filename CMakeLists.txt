@@ -32,6 +32,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 
 add_subdirectory(core)
+add_subdirectory(sweep)  # parameter studies (issue 17)
 if(SLIDELINK_RENDER AND NOT EXISTS ${PROJECT_SOURCE_DIR}/render/CMakeLists.txt)
   set(SLIDELINK_RENDER OFF)
 endif()

@@ -2,8 +2,9 @@ find_package(CLI11 REQUIRED)
 add_executable(slidelink main.cpp cli.cpp cmd_core.cpp)
 target_sources(slidelink PRIVATE cmd_converge.cpp)  # converge, estimate (issue 4)
 target_sources(slidelink PRIVATE progress.cpp)  # the progress line (issue 16); the module has its own copy
+target_sources(slidelink PRIVATE cmd_sweep.cpp)  # sweep, sweep-run, sweep-collect (issue 17)
 target_include_directories(slidelink PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(slidelink PRIVATE slidelink_core CLI11::CLI11)
+target_link_libraries(slidelink PRIVATE slidelink_sweep slidelink_core CLI11::CLI11)
 # libstdc++ and libgcc linked in: loading and relocating libstdc++.so was about
 # 1.5 ms of every start-up (docs/performance-notes.md). Not under the
 # sanitizers, whose runtimes take over operator new.
@@ -30,6 +31,8 @@ if(SLIDELINK_RENDER)
   # slidelink serve (issue 15): its command line here, the server in the module.
   target_sources(slidelink PRIVATE cmd_serve.cpp)
   target_link_libraries(slidelink_draw PRIVATE slidelink_serve)
+  target_sources(slidelink_draw PRIVATE cmd_plot_sweep.cpp)  # plot-sweep (issue 17)
+  target_link_libraries(slidelink_draw PRIVATE slidelink_sweep)
 endif()
 # The executable sits at build/slidelink, where README and CI call it.
 set_target_properties(slidelink PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -18,6 +18,7 @@ int run_cli(int argc, char** argv) {
   int exit_code = slidelink::app::ok;
   slidelink::app::register_converge_commands(app, exit_code);
   slidelink::app::register_core_commands(app, exit_code);
+  slidelink::app::register_sweep_commands(app, exit_code);
 #ifdef SLIDELINK_HAVE_RENDER
   slidelink::app::register_render_commands(app, exit_code);
   slidelink::app::register_serve_command(app, exit_code);

@@ -36,5 +36,6 @@ void register_serve_command(CLI::App& app, int& exit_code);     // serve (app/cm
 // A function of the render module by name, or null (the error printed for `cmd`).
 void* draw_entry(const char* cmd, const char* name);
 void register_converge_commands(CLI::App& app, int& exit_code);  // converge, estimate; + cvode_* integrators when built
+void register_sweep_commands(CLI::App& app, int& exit_code);  // sweep, sweep-run, sweep-collect, plot-sweep (app/cmd_sweep.cpp)
 
 }  // namespace slidelink::app

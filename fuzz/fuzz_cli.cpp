@@ -46,6 +46,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     // Long by design (many runs) or not built here: left to their own tests.
     if (cmd == "converge" || cmd == "estimate" || cmd == "render" || cmd == "plot" || cmd == "contact-sheet")
       return 0;
+    // Sweeps start worker processes of the executable (here the fuzzer itself)
+    // and have their own tests (tests/sweep).
+    if (cmd.find("sweep") != std::string::npos) return 0;
     if (cmd == "run" || cmd == "info")
       args.insert(args.end(), {"--set", "solver.max_steps=2000", "--set", "duration=0.05"});
   }

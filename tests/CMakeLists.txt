@@ -6,7 +6,9 @@ add_executable(core_tests
   test_joint_forces.cpp test_coupled.cpp)
 # The progress line's text (issue 16): app/progress.cpp has no dependency, so it rides along here.
 target_sources(core_tests PRIVATE test_progress.cpp ${PROJECT_SOURCE_DIR}/app/progress.cpp)
-target_link_libraries(core_tests PRIVATE slidelink_core doctest::doctest)
+# Sweep files' expansion and validation, the summary's figures (issue 17): sweep/ is core plus JSON.
+target_sources(core_tests PRIVATE test_sweep.cpp)
+target_link_libraries(core_tests PRIVATE slidelink_sweep slidelink_core doctest::doctest)
 target_include_directories(core_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(core_tests PRIVATE SLIDELINK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 doctest_discover_tests(core_tests)
@@ -29,6 +31,8 @@ if(SLIDELINK_RENDER AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt
   add_subdirectory(serve)    # slidelink serve without a browser (issue 15)
   add_subdirectory(browser)  # and in headless Chromium
 endif()
+
+add_subdirectory(sweep)  # sweep, GNU parallel, Slurm (issue 17)
 
 # ctest splits test names at ';' and the halves then match no doctest case
 # (they pass while running nothing): keep ';' out of test case names.

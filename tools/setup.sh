@@ -26,12 +26,22 @@ if [ -n "${SLIDELINK_BROWSER:-}" ]; then
   [ -x /usr/bin/chromium ] || missing+=(chromium)
   [ -n "${SLIDELINK_REQUIRE_BROWSER:-}" ] || optional=$(( ${#missing[@]} - n ))
 fi
+# The sweep's cluster tests' (tests/sweep, issue 17) when tools/test.sh asks:
+# GNU parallel, and Slurm with munge for a single-node cluster the test starts.
+# Optional on a developer's machine (those tests then skip), required in CI.
+if [ -n "${SLIDELINK_CLUSTER:-}" ]; then
+  n=${#missing[@]}
+  for p in parallel slurm-wlm munge; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  [ -n "${SLIDELINK_REQUIRE_CLUSTER:-}" ] || optional=$(( optional + ${#missing[@]} - n ))
+fi
 if [ ${#missing[@]} -gt 0 ]; then
   SUDO=""; [ "$(id -u)" = 0 ] || SUDO=sudo
   echo "setup: installing ${missing[*]}" >&2
   if ! { $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null; }; then
     [ "$optional" = ${#missing[@]} ] || exit 1
-    echo "setup: could not install ${missing[*]}; the browser test will be skipped" >&2
+    echo "setup: could not install ${missing[*]}; the browser and cluster tests will be skipped" >&2
   fi
 fi
 
