@@ -325,7 +325,7 @@ int emit(const SweepArgs& a, const Plan& plan, const std::string& dir) {
       lines += exe + " sweep-run " + qdir + " --index " + std::to_string(i) + (j > i ? "-" + std::to_string(j) : "") + flags + "\n";
     }
     write_file_atomic(dir + "/parallel.txt", lines);
-    std::fprintf(stderr, "%s: %ld runs, %ld command lines -> %s/parallel.txt\n  parallel --jobs N < %s/parallel.txt && %s sweep-collect %s\n",
+    std::fprintf(stderr, "%s: %ld runs, %ld command lines -> %s/parallel.txt\n  parallel --will-cite --jobs N < %s/parallel.txt && %s sweep-collect %s\n",
                  cmd, n, (n + c - 1) / c, dir.c_str(), qdir.c_str(), exe.c_str(), qdir.c_str());
     return ok;
   }

@@ -18,10 +18,10 @@ rm -rf "$out" "$out.delay"
 echo "load before: $(uptime)"
 t0=$(date +%s.%N)
 "$exe" sweep "$here/sweep_fig07_1000.json" --out "$out" --jobs "$jobs" 2> "$out.log" & pid=$!
-declare -A delay
+declare -A delay oncpu
 while kill -0 $pid 2>/dev/null; do
   for w in $(pgrep -P $pid 2>/dev/null); do
-    read -r _ d _ < /proc/$w/schedstat 2>/dev/null && delay[$w]=$d || true
+    read -r c d _ < /proc/$w/schedstat 2>/dev/null && delay[$w]=$d && oncpu[$w]=$c || true
   done
   sleep 0.1
 done
@@ -29,8 +29,9 @@ wait $pid || { cat "$out.log"; exit 1; }
 t1=$(date +%s.%N)
 echo "load after:  $(uptime)"
 cat "$out.log"
-wait_ns=0
-for w in "${!delay[@]}"; do wait_ns=$(( wait_ns + delay[$w] )); done
+wait_ns=0 cpu_ns=0
+for w in "${!delay[@]}"; do wait_ns=$(( wait_ns + delay[$w] )); cpu_ns=$(( cpu_ns + oncpu[$w] )); done
+awk -v n=${#delay[@]} -v c=$cpu_ns -v d=$wait_ns 'BEGIN { printf "workers (%d, sampled every 0.1 s): on a CPU %.2f s, runnable but waiting for one %.2f s\n", n, c / 1e9, d / 1e9 }'
 awk -F, -v wall="$(echo "$t1 - $t0" | bc -l)" -v jobs="$jobs" -v waited="$wait_ns" '
   NR == 1 { for (i = 1; i <= NF; ++i) if ($i == "cpu_s") c = i; next }
   { cpu += $c; n++ }
