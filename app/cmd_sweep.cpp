@@ -193,6 +193,13 @@ int run_one(const std::string& dir, const std::string& id, bool error_estimate, 
   return ok;
 }
 
+// Whether run `id` is done for a rerun: complete, and not a worker's crash (a
+// crash may have been the machine's, an OOM kill: a rerun tries it again).
+bool done_before(const std::string& dir, const std::string& id, bool estimate) {
+  const std::optional<Result> r = complete_result(dir, id, estimate);
+  return r && r->status != "crashed";
+}
+
 // "7" or "3-9" (inclusive), within [0, n).
 bool parse_range(const std::string& s, long n, long& a, long& b) {
   char* end = nullptr;
@@ -227,7 +234,7 @@ int cmd_sweep_run(const WorkerArgs& a) {
       const long i = std::strtol(line, &end, 10);
       if (end == line || i < 0 || i >= n) return fail(cmd, std::string("bad index from the driver: ") + line, bad_input);
       const std::string& id = ids[static_cast<std::size_t>(i)];
-      const int c = complete_result(a.dir, id, a.error_estimate) ? ok : run_one(a.dir, id, a.error_estimate, a.quiet);
+      const int c = done_before(a.dir, id, a.error_estimate) ? ok : run_one(a.dir, id, a.error_estimate, a.quiet);
       std::fprintf(stdout, "%ld %d\n", i, c);
       std::fflush(stdout);
     }
@@ -239,7 +246,7 @@ int cmd_sweep_run(const WorkerArgs& a) {
   int code = ok;
   for (long i = first; i <= last; ++i) {
     const std::string& id = ids[static_cast<std::size_t>(i)];
-    if (complete_result(a.dir, id, a.error_estimate)) continue;  // resumed: done before
+    if (done_before(a.dir, id, a.error_estimate)) continue;  // resumed: done before
     const int c = run_one(a.dir, id, a.error_estimate, a.quiet);
     if (c != ok) code = c;
   }
@@ -385,7 +392,7 @@ int cmd_sweep(const SweepArgs& a) {
   const int jobs = a.jobs > 0 ? a.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::vector<std::size_t> todo;
   for (std::size_t i = 0; i < plan.runs.size(); ++i)
-    if (!complete_result(dir, plan.runs[i].id, plan.error_estimate)) todo.push_back(i);
+    if (!done_before(dir, plan.runs[i].id, plan.error_estimate)) todo.push_back(i);
   const std::size_t reused = plan.runs.size() - todo.size();
   Progress progress("sweep", "runs", static_cast<double>(plan.runs.size()), a.quiet);
   const std::string exe = self_exe();
@@ -412,7 +419,7 @@ int cmd_sweep(const SweepArgs& a) {
     ++done;
     if (r) {
       if (r->status != "ok") ++failed, note(label(i) + ": " + r->status + ": " + r->cause);
-    } else if (!answered && WIFSIGNALED(status)) {  // the worker crashed on it: recorded, so a rerun does not repeat it
+    } else if (!answered && WIFSIGNALED(status)) {  // the worker died on it: recorded (a rerun tries it again)
       Result c;
       c.id = run.id, c.status = "crashed", c.exit_code = 128 + WTERMSIG(status), c.host = host_name();
       c.cause = "the worker was killed by signal " + std::to_string(WTERMSIG(status)) + " (" + strsignal(WTERMSIG(status)) + ")";

@@ -6,7 +6,8 @@
 #           summary; a bad axis value fails before any run with the key named;
 #           plot-sweep draws a PNG.
 # resume:   SIGTERM midway (workers killed, no half-written file), the same
-#           command again: the summary of an uninterrupted sweep, no run done twice.
+#           command again: the summary of an uninterrupted sweep, no run done twice;
+#           a worker killed mid-run: its run is "crashed", a rerun redoes only it.
 # parallel: the grid through GNU parallel (--emit parallel) and sweep-collect.
 # slurm:    the grid as a Slurm array job on a single-node cluster started here
 #           (munged, slurmctld, slurmd on localhost, as root), sbatch --wait.
@@ -134,6 +135,28 @@ resume)
   check_outputs "$work/r"
   [ "$(grep -c '^start ' "$work/r/sweep.log")" -le $((started_before + 12 - n)) ] || fail "more starts than runs left"
   diff <(untimed "$work/ref/summary.csv") <(untimed "$work/r/summary.csv") || fail "resumed summary differs from an uninterrupted sweep's"
+  # A worker killed mid-run (as an out-of-memory kill would): its run is
+  # recorded as crashed, a new worker carries on, a rerun redoes only it.
+  # (The kill can land between a run's result and its answer: then nothing
+  # crashed and the attempt is repeated, in a new folder.)
+  for attempt in 1 2 3; do
+    rm -rf "$work/c"
+    "$exe" sweep "$spec" --out "$work/c" --jobs 2 -q --set beam.elements=16 2> "$work/crash.txt" & pid=$!
+    for _ in $(seq 1 2000); do
+      [ "$(ls "$work"/c/runs/*/result.json 2>/dev/null | wc -l)" -ge 2 ] && break
+      sleep 0.005
+    done
+    victim=$(pgrep -f "sweep-run $work/c --index -" | head -1)
+    [ -n "$victim" ] && kill -KILL "$victim"
+    wait $pid; rc=$?
+    [ $rc = 0 ] || break
+  done
+  [ $rc = 3 ] && grep -q "killed by signal 9" "$work/crash.txt" || fail "sweep with a killed worker: exit $rc, $(cat "$work/crash.txt")"
+  [ "$(rows "$work/c/summary.csv" ',crashed,137,')" = 1 ] && [ "$(rows "$work/c/summary.csv" ',ok,')" = 11 ] \
+    || fail "expected 1 crashed and 11 ok runs: $(cut -d, -f1-7 "$work/c/summary.csv")"
+  "$exe" sweep "$spec" --out "$work/c" --jobs 2 --set beam.elements=16 2> "$work/crash2.txt" || fail "rerun after a crash: $(cat "$work/crash2.txt")"
+  grep -q "12 runs (1 now, 11 done before)" "$work/crash2.txt" || fail "rerun after a crash: $(cat "$work/crash2.txt")"
+  diff <(untimed "$work/ref/summary.csv") <(untimed "$work/c/summary.csv") || fail "summary after the crashed run was redone differs"
   ;;
 parallel)
   command -v parallel >/dev/null 2>&1 || skip "GNU parallel is not installed (Debian: parallel)"
