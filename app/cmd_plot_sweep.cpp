@@ -88,6 +88,11 @@ int plot_sweep(const PlotSweepArgs& a) {
   std::set<std::string> axes;
   std::string axis_list;
   for (const sweep::Axis& ax : plan.axes) axes.insert(ax.key), axis_list += (axis_list.empty() ? "" : ", ") + ax.key;
+  for (const std::string& k : axes)  // a summary of an earlier plan of this folder
+    if (column(k) < 0)
+      return fail(sweep::summary_path(dir) + " has no column " + k + " of " + sweep::plan_path(dir) +
+                      " (slidelink sweep-collect " + dir + " rebuilds it)",
+                  bad_input);
   if (!axes.count(a.x)) return fail("--x '" + a.x + "': not an axis of the sweep (" + axis_list + ")", bad_input);
   if (!a.group.empty() && !axes.count(a.group))
     return fail("--group '" + a.group + "': not an axis of the sweep (" + axis_list + ")", bad_input);
