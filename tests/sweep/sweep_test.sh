@@ -28,6 +28,14 @@ skip() {
 # summary.csv without its timing column (cpu_s, the last).
 untimed() { awk -F, 'NR == 1 && $NF != "cpu_s" { print "no cpu_s column" > "/dev/stderr"; exit 1 } { NF--; print }' OFS=, "$1"; }
 rows() { awk -F, -v s="$2" 'NR > 1 && $0 ~ s' "$1" | wc -l; }
+# Processes whose command line contains $1 (no procps needed).
+pids_matching() {
+  local p c
+  for p in /proc/[0-9]*; do
+    c=$(tr '\0' ' ' < "$p/cmdline" 2>/dev/null) || continue
+    case $c in *"$1"*) echo "${p#/proc/}" ;; esac
+  done
+}
 
 # The reference: the grid on this machine.
 local_sweep() {
@@ -121,7 +129,7 @@ resume)
   [ -z "$(find "$work/r" -name '.*part*')" ] || fail "temporaries left after SIGTERM: $(find "$work/r" -name '.*part*')"
   [ ! -e "$work/r/summary.csv" ] || fail "a summary of a stopped sweep"
   sleep 0.2
-  pgrep -f "sweep-run $work/r " >/dev/null && fail "workers left running after SIGTERM"
+  [ -z "$(pids_matching "sweep-run $work/r ")" ] || fail "workers left running after SIGTERM"
   for f in "$work"/r/runs/*/result.json; do stat -c '%n %i %Y' "$f"; done | sort > "$work/before.txt"
   started_before=$(grep -c '^start ' "$work/r/sweep.log")
   "$exe" sweep "$spec" --out "$work/r" --jobs 2 --set beam.elements=16 2> "$work/resume.txt" || fail "resumed sweep: $(cat "$work/resume.txt")"
@@ -146,7 +154,7 @@ resume)
       [ "$(ls "$work"/c/runs/*/result.json 2>/dev/null | wc -l)" -ge 2 ] && break
       sleep 0.005
     done
-    victim=$(pgrep -f "sweep-run $work/c --index -" | head -1)
+    victim=$(pids_matching "sweep-run $work/c --index -" | head -1)
     [ -n "$victim" ] && kill -KILL "$victim"
     wait $pid; rc=$?
     [ $rc = 0 ] || break
