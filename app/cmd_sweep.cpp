@@ -11,6 +11,7 @@
 #include <spawn.h>
 #include <sys/signalfd.h>
 #include <sys/stat.h>
+#include <sys/file.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -389,6 +390,10 @@ int cmd_sweep(const SweepArgs& a) {
   } catch (const std::exception& e) {
     return fail(cmd, e.what(), io_error);
   }
+  // One local driver per folder: a second would run the same runs beside it.
+  const int lock = ::open((dir + "/sweep.lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (lock < 0 || ::flock(lock, LOCK_EX | LOCK_NB) != 0)
+    return fail(cmd, "another slidelink sweep is running in " + dir + " (" + dir + "/sweep.lock is locked)", io_error);
   const int jobs = a.jobs > 0 ? a.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::vector<std::size_t> todo;
   for (std::size_t i = 0; i < plan.runs.size(); ++i)

@@ -28,12 +28,13 @@ skip() {
 # summary.csv without its timing column (cpu_s, the last).
 untimed() { awk -F, 'NR == 1 && $NF != "cpu_s" { print "no cpu_s column" > "/dev/stderr"; exit 1 } { NF--; print }' OFS=, "$1"; }
 rows() { awk -F, -v s="$2" 'NR > 1 && $0 ~ s' "$1" | wc -l; }
-# Processes whose command line contains $1 (no procps needed).
+# Processes whose command line contains $1 (no procps needed; builtins only,
+# so that the scan is quick beside runs of 0.1 s).
 pids_matching() {
-  local p c
+  local p a
   for p in /proc/[0-9]*; do
-    c=$(tr '\0' ' ' < "$p/cmdline" 2>/dev/null) || continue
-    case $c in *"$1"*) echo "${p#/proc/}" ;; esac
+    mapfile -d '' a < "$p/cmdline" 2>/dev/null || continue
+    case "${a[*]}" in *"$1"*) echo "${p#/proc/}" ;; esac
   done
 }
 
@@ -122,6 +123,8 @@ resume)
     [ "$(ls "$work"/r/runs/*/result.json 2>/dev/null | wc -l)" -ge 3 ] && break
     sleep 0.005
   done
+  "$exe" sweep "$spec" --out "$work/r" --set beam.elements=16 -q 2> "$work/second.txt"; rc=$?
+  [ $rc = 1 ] && grep -q "another slidelink sweep is running" "$work/second.txt" || fail "a second sweep in the same folder: exit $rc, $(cat "$work/second.txt")"
   kill -TERM $pid; wait $pid; rc=$?
   [ $rc = 143 ] || fail "stopped sweep exited $rc"
   n=$(ls "$work"/r/runs/*/result.json 2>/dev/null | wc -l)
