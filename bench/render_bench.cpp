@@ -2,7 +2,9 @@
 // end, and the same frames drawn by matplotlib (Agg + FFMpegWriter / PNG) in
 // the same run, as a ratio.
 //
-//   render_bench [CASE.json] [--frames N] [--size WxH] [--preset P] [--no-matplotlib]
+//   render_bench [CASE.json] [--frames N] [--size WxH] [--preset P] [--x264-threads N]
+//                [--x264-params K=V:...] [--no-matplotlib] [--render-only] [--e2e-only]
+// LP_NUM_THREADS (llvmpipe's rasteriser threads) is read from the environment.
 #include <unistd.h>
 
 #include <chrono>
@@ -24,6 +26,11 @@
 #include "render/scene.hpp"
 #include "render/yuv.hpp"
 
+extern "C" {
+#include <libavutil/pixfmt.h>
+#include <libswscale/swscale.h>
+}
+
 using namespace slidelink;
 using namespace slidelink::render;
 namespace fs = std::filesystem;
@@ -35,6 +42,13 @@ namespace {
 const char* kPython = "/usr/bin/python3";
 
 double ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
+
+// CPU time of the whole process (all threads, llvmpipe's and x264's included). [ms]
+double cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return 1e3 * ts.tv_sec + 1e-6 * ts.tv_nsec;
+}
 
 // The matplotlib counterpart: the same frames (beam per element as lines, nodes,
 // hub, tip trace, a text panel and a strip chart), Agg at the same pixel size.
@@ -160,17 +174,24 @@ int main(int argc, char** argv) {
   std::string case_path = std::string(SLIDELINK_SOURCE_DIR) + "/cases/fig07_deploy_rotate.json";
   int W = 1280, H = 720, fps = 30;
   long max_frames = -1;
-  bool mpl = true;
+  bool mpl = true, render_only = false, e2e_only = false;
   std::string preset = "superfast";
+  Mp4Options mp4;
+  std::string x264_params;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--frames" && i + 1 < argc) max_frames = std::atol(argv[++i]);
     else if (a == "--size" && i + 1 < argc) std::sscanf(argv[++i], "%dx%d", &W, &H);
     else if (a == "--preset" && i + 1 < argc) preset = argv[++i];
+    else if (a == "--x264-threads" && i + 1 < argc) mp4.threads = std::atoi(argv[++i]);
+    else if (a == "--x264-params" && i + 1 < argc) x264_params = argv[++i];
     else if (a == "--no-matplotlib") mpl = false;
+    else if (a == "--render-only") render_only = true;  // the first stage alone (perf record)
+    else if (a == "--e2e-only") e2e_only = true, mpl = false;  // the two pipelines alone (settings compared)
     else if (a[0] != '-') case_path = a;
     else {
-      std::fprintf(stderr, "usage: render_bench [CASE.json] [--frames N] [--size WxH] [--preset P] [--no-matplotlib]\n");
+      std::fprintf(stderr, "usage: render_bench [CASE.json] [--frames N] [--size WxH] [--preset P] [--x264-threads N] "
+                           "[--x264-params K=V:...] [--no-matplotlib] [--render-only] [--e2e-only]\n");
       return 2;
     }
   }
@@ -194,35 +215,54 @@ int main(int argc, char** argv) {
   }
   if (max_frames > 0 && static_cast<long>(run.frames.size()) > max_frames) run.frames.resize(max_frames);
   const long N = static_cast<long>(run.frames.size());
-  std::printf("render_bench: %s, %ld frames %dx%d @ %d fps, %d elements, 2 threads max; %u cores\n",
-              m.name.c_str(), N, W, H, fps, m.beam.elements, std::thread::hardware_concurrency());
+  mp4.preset = preset;
+  const char* lp = std::getenv("LP_NUM_THREADS");
+  std::printf("render_bench: %s, %ld frames %dx%d @ %d fps, %d elements; %u cores, LP_NUM_THREADS=%s, x264 threads %d (0: automatic)%s%s\n",
+              m.name.c_str(), N, W, H, fps, m.beam.elements, std::thread::hardware_concurrency(), lp ? lp : "(unset)",
+              mp4.threads, x264_params.empty() ? "" : ", x264-params ", x264_params.c_str());
   std::printf("  %-44s %8.2f ms total (%.3f ms/frame)\n", "simulate (dense output at frame times)", sim_ms, sim_ms / N);
 
   // 1. Scene + overlay, kept in memory for the later stages.
+  if (!e2e_only) {
   Canvas canvas(W, H, font_px_for(H));
   SceneOptions so;
-  const SceneRenderer scene(run, W, H, so);
   // Frames are drawn into one reused buffer (as the pipeline's pool does) and
   // copied out untimed: first-touch page faults cost ~20 ms per 3.7 MB here.
+  const SceneRenderer scene(run, W, H, so);
   std::vector<Image> frames(static_cast<std::size_t>(N), Image(W, H));
   Image work;
-  double render_ms = 0;
+  double render_ms = 0, build_ms = 0, submit_ms = 0, raster_ms = 0, copy_ms = 0;
+  const CanvasTimings c0 = canvas.timings();
   for (long k = 0; k < N; ++k) {
     t0 = Clock::now();
     scene.draw(canvas, static_cast<std::size_t>(k), work);
     render_ms += ms(t0, Clock::now());
+    const CanvasTimings& ct = canvas.timings();
+    build_ms += ct.build_ms, submit_ms += ct.submit_ms, raster_ms += ct.raster_ms, copy_ms += ct.copy_ms;
     frames[k].rgba = work.rgba;
   }
   render_ms /= N;
+  const CanvasTimings& c1 = canvas.timings();
   std::printf("  %-44s %8.2f ms/frame\n", "scene + overlay (OSMesa llvmpipe, readback)", render_ms);
+  std::printf("  %-44s %8.2f ms/frame\n", "  draw lists (scene, ImGui layout, Render)", build_ms / N);
+  std::printf("  %-44s %8.2f ms/frame\n", "  GL calls (upload, llvmpipe binning)", submit_ms / N);
+  std::printf("  %-44s %8.2f ms/frame\n", "  readback (rasterise, glReadPixels)", (raster_ms + copy_ms) / N);
+  std::printf("  %-44s %5ld hit %ld drawn %ld unsafe\n", "  overlay's static layer", c1.cache_hits - c0.cache_hits,
+              c1.cache_misses - c0.cache_misses, c1.cache_unsafe - c0.cache_unsafe);
   Image tmpimg;
   SceneOptions bare;
   bare.overlay = false;
   const SceneRenderer scene_bare(run, W, H, bare);
   t0 = Clock::now();
-  for (long k = 0; k < N; ++k) scene_bare.draw(canvas, static_cast<std::size_t>(k), tmpimg);
-  std::printf("  %-44s %8.2f ms/frame\n", "  of which scene only (--no-overlay)", ms(t0, Clock::now()) / N);
+  double bare_submit = 0, bare_raster = 0;
+  for (long k = 0; k < N; ++k) {
+    scene_bare.draw(canvas, static_cast<std::size_t>(k), tmpimg);
+    bare_submit += canvas.timings().submit_ms, bare_raster += canvas.timings().raster_ms;
+  }
+  std::printf("  %-44s %8.2f ms/frame  (GL calls %.2f, readback %.2f)\n", "  of which scene only (--no-overlay)",
+              ms(t0, Clock::now()) / N, bare_submit / N, bare_raster / N);
 
+  if (render_only) return 0;
   // 2. RGBA -> yuv420p alone (the conversion inside the MP4 sink).
   {
     std::vector<std::uint8_t> yuv(static_cast<std::size_t>(W) * H * 3 / 2);  // planar Y, U, V
@@ -232,10 +272,38 @@ int main(int argc, char** argv) {
     t0 = Clock::now();
     for (long k = 0; k < N; ++k) rgba_to_yuv420p_bt709(frames[k].rgba.data(), W, H, py, W, pu, W / 2, pv, W / 2);
     std::printf("  %-44s %8.2f ms/frame\n", "RGBA -> yuv420p BT.709 (fixed point)", ms(t0, Clock::now()) / N);
+    // libswscale, set to the same matrix and ranges, for comparison (item 4 of issue 19).
+    std::vector<std::uint8_t> ref(yuv.size());
+    SwsContext* sws = sws_getContext(W, H, AV_PIX_FMT_RGBA, W, H, AV_PIX_FMT_YUV420P, SWS_BILINEAR, nullptr, nullptr,
+                                     nullptr);
+    if (sws) {
+      const int* bt709 = sws_getCoefficients(SWS_CS_ITU709);
+      sws_setColorspaceDetails(sws, bt709, 1, bt709, 0, 0, 1 << 16, 1 << 16);  // full-range RGB in, limited YUV out
+      std::uint8_t* dst[4] = {ref.data(), ref.data() + static_cast<std::size_t>(W) * H,
+                              ref.data() + static_cast<std::size_t>(W) * H * 5 / 4, nullptr};
+      const int dst_stride[4] = {W, W / 2, W / 2, 0};
+      t0 = Clock::now();
+      for (long k = 0; k < N; ++k) {
+        const std::uint8_t* src[4] = {frames[k].rgba.data(), nullptr, nullptr, nullptr};
+        const int src_stride[4] = {4 * W, 0, 0, 0};
+        sws_scale(sws, src, src_stride, 0, H, dst, dst_stride);
+      }
+      const double sws_ms = ms(t0, Clock::now()) / N;
+      rgba_to_yuv420p_bt709(frames[N - 1].rgba.data(), W, H, py, W, pu, W / 2, pv, W / 2);
+      int maxd = 0;
+      long differ = 0;
+      for (std::size_t i = 0; i < yuv.size(); ++i) {
+        const int d = std::abs(int(yuv[i]) - int(ref[i]));
+        maxd = std::max(maxd, d), differ += d != 0;
+      }
+      std::printf("  %-44s %8.2f ms/frame  (%.1f%% of samples differ, by <= %d)\n",
+                  "RGBA -> yuv420p BT.709 (libswscale)", sws_ms, 100.0 * differ / yuv.size(), maxd);
+      sws_freeContext(sws);
+    }
   }
   // 3. MP4 sink alone: conversion + x264 + mux.
   {
-    auto sink = make_mp4_sink((tmp / "enc.mp4").string(), Mp4Options{preset, 20, 0});
+    auto sink = make_mp4_sink((tmp / "enc.mp4").string(), mp4, x264_params);
     t0 = Clock::now();
     sink->open(W, H, fps);
     for (const Image& f : frames) sink->write(f);
@@ -243,37 +311,48 @@ int main(int argc, char** argv) {
     std::printf("  %-44s %8.2f ms/frame\n", ("MP4 write (convert + x264 " + preset + " + mux)").c_str(),
                 ms(t0, Clock::now()) / N);
   }
-  // 4. PNG frames alone.
+  // 4. PNG frames alone: encoding in memory, then the files.
+  {
+    t0 = Clock::now();
+    std::size_t bytes = 0;
+    for (const Image& f : frames) bytes += encode_png(f).size();
+    std::printf("  %-44s %8.2f ms/frame  (%.0f KB/frame)\n", "PNG encode in memory", ms(t0, Clock::now()) / N,
+                bytes / 1024.0 / N);
+  }
   {
     PngSequenceSink sink((tmp / "png").string());
     t0 = Clock::now();
     sink.open(W, H, fps);
     for (const Image& f : frames) sink.write(f);
     sink.finish();
-    std::printf("  %-44s %8.2f ms/frame\n", "PNG write (zlib level 1, no filter)", ms(t0, Clock::now()) / N);
+    std::printf("  %-44s %8.2f ms/frame\n", "PNG write (encode + files)", ms(t0, Clock::now()) / N);
   }
-  frames.clear();
-  frames.shrink_to_fit();
+  }  // !e2e_only
   // 5. End to end: render and encode overlapped in two threads.
   double e2e_mp4 = 0, e2e_png = 0;
   {
-    auto sink = make_mp4_sink((tmp / "e2e.mp4").string(), Mp4Options{preset, 20, 0});
+    auto sink = make_mp4_sink((tmp / "e2e.mp4").string(), mp4, x264_params);
     AnimationOptions ao;
     ao.width = W, ao.height = H, ao.fps = fps;
     t0 = Clock::now();
+    const double cpu0 = cpu_ms();
     const AnimationStats st = render_animation(run, ao, *sink);
     e2e_mp4 = ms(t0, Clock::now()) / N;
     std::printf("  %-44s %8.2f ms/frame  (render %.2f, write %.2f in parallel)\n", "END TO END -> MP4 (2 threads)",
                 e2e_mp4, st.render_ms, st.write_ms);
+    std::printf("  %-44s %8.2f ms/frame\n", "  CPU of the process per frame (both stages)", (cpu_ms() - cpu0) / N);
   }
   {
     PngSequenceSink sink((tmp / "e2e_png").string());
     AnimationOptions ao;
     ao.width = W, ao.height = H, ao.fps = fps;
     t0 = Clock::now();
+    const double cpu0 = cpu_ms();
     render_animation(run, ao, sink);
     e2e_png = ms(t0, Clock::now()) / N;
     std::printf("  %-44s %8.2f ms/frame\n", "END TO END -> PNG frames (2 threads)", e2e_png);
+    std::printf("  %-44s %8.2f ms/frame\n", "  CPU of the process per frame (both stages)",
+                (cpu_ms() - cpu0) / N);
   }
   // 6. matplotlib, same frames, same machine, same run.
   if (mpl) {
@@ -282,6 +361,7 @@ int main(int argc, char** argv) {
     } else {
       const std::string script = (tmp / "mpl.py").string(), data = (tmp / "frames.json").string();
       std::ofstream(script) << kMatplotlib;
+      const SceneRenderer scene(run, W, H, SceneOptions{});  // its magnification
       dump_frames(run, scene, W, H, fps, data);
       fs::create_directories(tmp / "mpl_png");
       const bool have_ffmpeg = std::system("command -v ffmpeg >/dev/null 2>&1") == 0;
@@ -299,7 +379,8 @@ int main(int argc, char** argv) {
         std::printf("  matplotlib PNG: skipped (script failed)\n");
     }
   }
-  std::printf("  target: end to end MP4 < 8 ms/frame at 1280x720: %s\n", e2e_mp4 < 8.0 ? "met" : "NOT met");
+  std::printf("  targets (issue 19, 1280x720): end to end MP4 <= 6 ms/frame: %s; PNG frames <= 6 ms/frame: %s\n",
+              e2e_mp4 <= 6.0 ? "met" : "NOT met", e2e_png <= 6.0 ? "met" : "NOT met");
   std::error_code ec;
   fs::remove_all(tmp, ec);
   return 0;

@@ -1,7 +1,7 @@
 # render: offscreen scene, overlay, PNG/MP4 writers, plots. Depends on core only
 # (core never depends on it). Debian packages: libosmesa6-dev libimgui-dev
 # libstb-dev libavcodec-dev libavformat-dev libswscale-dev libavutil-dev
-# libpng-dev fonts-dejavu-core.
+# libpng-dev libdeflate-dev fonts-dejavu-core.
 find_package(PkgConfig REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PNG REQUIRED)
@@ -10,6 +10,8 @@ pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 # Debian's libimgui.a (1.86); its imgui.pc pulls libstb for stb_truetype.
 pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
 pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
+# PNG frames' deflate (png_io.cpp; libpng still reads PNGs).
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 
 add_library(slidelink_render STATIC
   image.cpp canvas.cpp png_io.cpp png_sequence.cpp mp4_sink.cpp yuv.cpp
@@ -23,4 +25,4 @@ target_compile_definitions(slidelink_render PRIVATE
 set_target_properties(slidelink_render PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(slidelink_render
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE PkgConfig::OSMESA PkgConfig::IMGUI PkgConfig::LIBAV PNG::PNG Threads::Threads)
+  PRIVATE PkgConfig::OSMESA PkgConfig::IMGUI PkgConfig::LIBAV PkgConfig::LIBDEFLATE PNG::PNG Threads::Threads)

@@ -6,6 +6,8 @@
 #include <GL/glext.h>
 #include <imgui.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -33,6 +35,25 @@ std::string find_font() {
   throw RenderError("no TTF font found (tried " + list +
                     "); install Debian's fonts-dejavu-core or set SLIDELINK_FONT=/path/font.ttf");
 }
+
+// Canvas::Impl's, so not in the anonymous namespace.
+namespace canvas_detail {
+
+// Pixel box [x0, x1) x [y0, y1), top-left origin.
+struct Box {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  bool empty() const { return x1 <= x0 || y1 <= y0; }
+  bool operator==(const Box&) const = default;
+};
+inline bool overlap(const Box& a, const Box& b) { return a.x0 < b.x1 && b.x0 < a.x1 && a.y0 < b.y1 && b.y0 < a.y1; }
+inline Box unite(const Box& a, const Box& b) {
+  if (a.empty()) return b;
+  if (b.empty()) return a;
+  return {std::min(a.x0, b.x0), std::min(a.y0, b.y0), std::max(a.x1, b.x1), std::max(a.y1, b.y1)};
+}
+
+}  // namespace canvas_detail
+using namespace canvas_detail;
 
 namespace {
 
@@ -68,6 +89,26 @@ GLuint compile_shader(GLenum type, const char* src) {
   return s;
 }
 
+// Markers of the static layer (Canvas::static_begin/end): never called.
+void static_begin_cb(const ImDrawList*, const ImDrawCmd*) {}
+void static_end_cb(const ImDrawList*, const ImDrawCmd*) {}
+
+// 64-bit multiply-xor hash of a byte range, 8 bytes a step.
+std::uint64_t mix(std::uint64_t h, const void* data, std::size_t n) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (; n >= 8; n -= 8, p += 8) {
+    std::uint64_t w;
+    std::memcpy(&w, p, 8);
+    h = (h ^ w) * 0x100000001B3ull;
+    h ^= h >> 29;
+  }
+  for (; n > 0; --n, ++p) h = (h ^ *p) * 0x100000001B3ull;
+  return h;
+}
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
 }  // namespace
 
 struct Canvas::Impl {
@@ -82,6 +123,32 @@ struct Canvas::Impl {
   GLint proj_loc = -1;
   std::function<void(ImGuiIO&)> input;  // set_input()
   std::uint64_t clear_hash = 0, drawn_hash = 0;  // this frame's clear; the last frame end_if_changed() drew
+  // This frame's clears, done in draw(): the background, then the panel rectangle.
+  Rgba bg{}, panel_colour{};
+  Box panel{};
+  // One draw command of this frame, in drawing order, in the one upload of all lists.
+  struct Item {
+    const ImDrawList* list;
+    const ImDrawCmd* cmd;
+    std::size_t vtx0, idx0;  // the list's first vertex and index in the upload
+    bool is_static;
+    Box box;  // pixels it can touch (vertex bounds, clipped, 1 px margin); computed only when needed
+  };
+  std::vector<Item> items;
+  std::vector<ImDrawVert> vtx;  // all lists' vertices, uploaded at once
+  std::vector<ImDrawIdx> idx;
+  std::vector<Box> others;      // draw(): boxes of the non-static commands before the last static one
+  // Frames are drawn into target_tex (framebuffer fbo), not OSMesa's own
+  // buffer: a texture can be filled by a plain copy (glCopyImageSubData),
+  // which llvmpipe does as a memcpy where any rectangle drawn or a
+  // scissored clear costs it ~2 ms at 720p. layer_tex holds the clears and
+  // the static layer of the last frame that drew them (docs/performance.md).
+  GLuint fbo = 0, target_tex = 0, layer_tex = 0;
+  std::uint64_t layer_hash = 0;
+  bool layer_valid = false;
+  bool layer_on = true;  // set_static_layer()
+  Clock::time_point t_begin{};
+  CanvasTimings timings;
 
   void make_current() {
     if (!OSMesaMakeCurrent(osmesa, buffer.data(), GL_UNSIGNED_BYTE, width, height))
@@ -90,7 +157,62 @@ struct Canvas::Impl {
     ImGui::SetCurrentContext(imgui);
   }
 
-  void draw(ImDrawData* dd) {
+  // Draws the frame and copies it into `out`.
+  void rasterise(ImDrawData* dd, Image& out) {
+    auto t0 = Clock::now();
+    draw(dd);
+    timings.submit_ms = ms_since(t0);
+    t0 = Clock::now();
+    if (out.width != width || out.height != height) out = Image(width, height);
+    // The readback waits for the rasteriser; texture row 0 is the top row (make_target).
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, out.rgba.data());
+    timings.raster_ms = ms_since(t0);
+    timings.copy_ms = 0;
+    if (glGetError() != GL_NO_ERROR) throw RenderError("GL: drawing the frame failed");
+  }
+
+  // The framebuffer frames are drawn into. With the clip origin at the upper
+  // left, Mesa maps and rasterises it exactly as OSMesa's own top-down buffer
+  // (the same viewport transform and edge rule: the same pixels, tested against
+  // frames of the previous renderer), and row 0 of the texture is the top row.
+  // Scissors are then given from the top (scissor()).
+  void make_target() {
+    // GL 4.5 (ARB_clip_control): libOSMesa does not export it, Mesa has it.
+    using ClipControl = void (*)(GLenum, GLenum);
+    const auto clip_control = reinterpret_cast<ClipControl>(OSMesaGetProcAddress("glClipControl"));
+    if (!clip_control) throw RenderError("GL: glClipControl is not available (need Mesa with GL 4.5)");
+    clip_control(GL_UPPER_LEFT, GL_NEGATIVE_ONE_TO_ONE);
+    glGenTextures(1, &target_tex);
+    glBindTexture(GL_TEXTURE_2D, target_tex);
+    glTexStorage2D(GL_TEXTURE_2D, 1, GL_RGBA8, width, height);
+    glGenFramebuffers(1, &fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, target_tex, 0);
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+      throw RenderError("GL: the frame's framebuffer is incomplete");
+  }
+
+  // glScissor of the rectangle that a bottom-left scissor (x, y, w, h) of a
+  // height-row window covers.
+  void scissor(GLint x, GLint y, GLsizei w, GLsizei h) const { glScissor(x, height - y - h, w, h); }
+
+  // Copies box b between two of our textures (a memcpy per row in llvmpipe).
+  void copy_box(GLuint from, GLuint to, const Box& b) {
+    glCopyImageSubData(from, GL_TEXTURE_2D, 0, b.x0, b.y0, 0, to, GL_TEXTURE_2D, 0, b.x0, b.y0, 0, b.x1 - b.x0,
+                       b.y1 - b.y0, 1);
+  }
+
+  // State and this frame's vertices and indices (all lists at once).
+  void upload(const ImDrawData* dd) {
+    set_state(dd);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(vtx.size() * sizeof(ImDrawVert)), vtx.data(), GL_STREAM_DRAW);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(idx.size() * sizeof(ImDrawIdx)), idx.data(),
+                 GL_STREAM_DRAW);
+  }
+
+  void set_state(const ImDrawData* dd) {
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
     glViewport(0, 0, width, height);
     glEnable(GL_BLEND);
     glBlendEquation(GL_FUNC_ADD);
@@ -98,7 +220,6 @@ struct Canvas::Impl {
     glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
     glDisable(GL_CULL_FACE);
     glDisable(GL_DEPTH_TEST);
-    glEnable(GL_SCISSOR_TEST);
     glUseProgram(program);
     const float L = dd->DisplayPos.x, R = L + dd->DisplaySize.x;
     const float T = dd->DisplayPos.y, B = T + dd->DisplaySize.y;
@@ -108,31 +229,156 @@ struct Canvas::Impl {
     glBindVertexArray(vao);
     glBindBuffer(GL_ARRAY_BUFFER, vbo);
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ibo);
+  }
+
+  // The background, then the panel rectangle (by a scissored clear: see begin()).
+  void clear(bool with_panel) {
+    glDisable(GL_SCISSOR_TEST);
+    glClearColor(bg.r / 255.0f, bg.g / 255.0f, bg.b / 255.0f, 1.0f);
+    glClear(GL_COLOR_BUFFER_BIT);
+    if (with_panel && !panel.empty()) {
+      glEnable(GL_SCISSOR_TEST);
+      scissor(panel.x0, height - panel.y1, panel.x1 - panel.x0, panel.y1 - panel.y0);
+      glClearColor(panel_colour.r / 255.0f, panel_colour.g / 255.0f, panel_colour.b / 255.0f, 1.0f);
+      glClear(GL_COLOR_BUFFER_BIT);
+      glDisable(GL_SCISSOR_TEST);
+    }
+  }
+
+  void draw_item(const ImDrawData* dd, const Item& it) {
+    const ImDrawCmd& cmd = *it.cmd;
+    if (cmd.UserCallback) {
+      cmd.UserCallback(it.list, &cmd);
+      return;
+    }
+    const float L = dd->DisplayPos.x, T = dd->DisplayPos.y;
+    const float cx0 = cmd.ClipRect.x - L, cy0 = cmd.ClipRect.y - T;
+    const float cx1 = cmd.ClipRect.z - L, cy1 = cmd.ClipRect.w - T;
+    glEnable(GL_SCISSOR_TEST);
+    // As a bottom-left scissor, rounded as it always was.
+    scissor(static_cast<GLint>(cx0), static_cast<GLint>(height - cy1), static_cast<GLsizei>(cx1 - cx0),
+            static_cast<GLsizei>(cy1 - cy0));
+    glBindTexture(GL_TEXTURE_2D, static_cast<GLuint>(reinterpret_cast<std::intptr_t>(cmd.GetTexID())));
+    glDrawElementsBaseVertex(
+        GL_TRIANGLES, static_cast<GLsizei>(cmd.ElemCount), sizeof(ImDrawIdx) == 2 ? GL_UNSIGNED_SHORT : GL_UNSIGNED_INT,
+        reinterpret_cast<void*>(static_cast<std::intptr_t>((it.idx0 + cmd.IdxOffset) * sizeof(ImDrawIdx))),
+        static_cast<GLint>(it.vtx0 + cmd.VtxOffset));
+  }
+
+  // Pixels the command can touch: its vertices' bounds within its clip
+  // rectangle, one pixel wider each way (rasterisation rules, AA fringes).
+  Box bounds(const ImDrawData* dd, const Item& it) const {
+    const ImDrawCmd& cmd = *it.cmd;
+    float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f;
+    const ImDrawIdx* ix = it.list->IdxBuffer.Data + cmd.IdxOffset;
+    const ImDrawVert* vx = it.list->VtxBuffer.Data + cmd.VtxOffset;
+    for (unsigned i = 0; i < cmd.ElemCount; ++i) {
+      const ImVec2 p = vx[ix[i]].pos;
+      x0 = std::min(x0, p.x), y0 = std::min(y0, p.y), x1 = std::max(x1, p.x), y1 = std::max(y1, p.y);
+    }
+    const float L = dd->DisplayPos.x, T = dd->DisplayPos.y;
+    x0 = std::max(x0, cmd.ClipRect.x) - L, x1 = std::min(x1, cmd.ClipRect.z) - L;
+    y0 = std::max(y0, cmd.ClipRect.y) - T, y1 = std::min(y1, cmd.ClipRect.w) - T;
+    if (!(x1 > x0 && y1 > y0)) return {};
+    Box b{static_cast<int>(std::floor(x0)) - 1, static_cast<int>(std::floor(y0)) - 1,
+          static_cast<int>(std::ceil(x1)) + 1, static_cast<int>(std::ceil(y1)) + 1};
+    b.x0 = std::max(b.x0, 0), b.y0 = std::max(b.y0, 0), b.x1 = std::min(b.x1, width), b.y1 = std::min(b.y1, height);
+    return b;
+  }
+
+  // The frame: clears, then every command in order; the static layer's
+  // commands replaced by a copy of their pixels where that is exact
+  // (Canvas::static_begin; docs/performance.md, "Rendering").
+  void draw(ImDrawData* dd) {
+    // All lists in one upload, so that commands can be drawn in any order.
+    items.clear();
+    vtx.clear();
+    idx.clear();
+    bool foreign_callback = false;
     for (int n = 0; n < dd->CmdListsCount; ++n) {
       const ImDrawList* cl = dd->CmdLists[n];
-      glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(cl->VtxBuffer.Size) * sizeof(ImDrawVert),
-                   cl->VtxBuffer.Data, GL_STREAM_DRAW);
-      glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(cl->IdxBuffer.Size) * sizeof(ImDrawIdx),
-                   cl->IdxBuffer.Data, GL_STREAM_DRAW);
+      const std::size_t v0 = vtx.size(), i0 = idx.size();
+      vtx.insert(vtx.end(), cl->VtxBuffer.Data, cl->VtxBuffer.Data + cl->VtxBuffer.Size);
+      idx.insert(idx.end(), cl->IdxBuffer.Data, cl->IdxBuffer.Data + cl->IdxBuffer.Size);
+      bool in_static = false;  // a layer does not run across lists
       for (const ImDrawCmd& cmd : cl->CmdBuffer) {
-        if (cmd.UserCallback) {
-          cmd.UserCallback(cl, &cmd);
+        if (cmd.UserCallback == static_begin_cb || cmd.UserCallback == static_end_cb) {
+          in_static = cmd.UserCallback == static_begin_cb;
           continue;
         }
-        const float cx0 = cmd.ClipRect.x - L, cy0 = cmd.ClipRect.y - T;
-        const float cx1 = cmd.ClipRect.z - L, cy1 = cmd.ClipRect.w - T;
-        if (cx1 <= cx0 || cy1 <= cy0) continue;
-        // GL scissor is bottom-left based.
-        glScissor(static_cast<GLint>(cx0), static_cast<GLint>(height - cy1),
-                  static_cast<GLsizei>(cx1 - cx0), static_cast<GLsizei>(cy1 - cy0));
-        glBindTexture(GL_TEXTURE_2D, static_cast<GLuint>(reinterpret_cast<std::intptr_t>(cmd.GetTexID())));
-        glDrawElementsBaseVertex(
-            GL_TRIANGLES, static_cast<GLsizei>(cmd.ElemCount),
-            sizeof(ImDrawIdx) == 2 ? GL_UNSIGNED_SHORT : GL_UNSIGNED_INT,
-            reinterpret_cast<void*>(static_cast<std::intptr_t>(cmd.IdxOffset * sizeof(ImDrawIdx))),
-            static_cast<GLint>(cmd.VtxOffset));
+        if (cmd.UserCallback) {
+          foreign_callback = true;
+        } else {
+          const float cx0 = cmd.ClipRect.x - dd->DisplayPos.x, cy0 = cmd.ClipRect.y - dd->DisplayPos.y;
+          const float cx1 = cmd.ClipRect.z - dd->DisplayPos.x, cy1 = cmd.ClipRect.w - dd->DisplayPos.y;
+          if (cmd.ElemCount == 0 || cx1 <= cx0 || cy1 <= cy0) continue;
+        }
+        items.push_back({cl, &cmd, v0, i0, in_static && !cmd.UserCallback, {}});
       }
     }
+    long last_static = -1;
+    for (std::size_t i = 0; i < items.size(); ++i)
+      if (items[i].is_static) last_static = static_cast<long>(i);
+    // The layer: the clears and the static commands within their bounding
+    // box (with the panel's), copied in over the background's clear. Exact
+    // when no other command drawn before a static one may touch its box: then
+    // every pixel gets the layer's commands before all others.
+    const bool has_layer = last_static >= 0 || !panel.empty();
+    bool exact = has_layer && layer_on && !foreign_callback;
+    Box layer = panel;
+    others.clear();
+    for (long i = 0; exact && i <= last_static; ++i) {
+      Item& it = items[static_cast<std::size_t>(i)];
+      it.box = bounds(dd, it);
+      if (it.box.empty()) continue;
+      if (!it.is_static) {
+        others.push_back(it.box);
+        continue;
+      }
+      for (const Box& o : others) exact = exact && !overlap(o, it.box);
+      layer = unite(layer, it.box);
+    }
+    upload(dd);
+    if (!exact) {
+      if (has_layer && layer_on) ++timings.cache_unsafe;
+      clear(true);
+      for (const Item& it : items) draw_item(dd, it);
+      glDisable(GL_SCISSOR_TEST);
+      return;
+    }
+    // The layer's identity: the clears and every static command's geometry.
+    std::uint64_t h = mix(clear_hash, &layer, sizeof layer);
+    for (const Item& it : items) {
+      if (!it.is_static) continue;
+      const ImDrawCmd& cmd = *it.cmd;
+      h = mix(h, &cmd.ClipRect, sizeof cmd.ClipRect);
+      const std::uint64_t k[2] = {reinterpret_cast<std::uintptr_t>(cmd.TextureId), cmd.ElemCount};
+      h = mix(h, k, sizeof k);
+      const ImDrawIdx* ix = it.list->IdxBuffer.Data + cmd.IdxOffset;
+      const ImDrawVert* vx = it.list->VtxBuffer.Data + cmd.VtxOffset;
+      for (unsigned i = 0; i < cmd.ElemCount; ++i) h = mix(h, &vx[ix[i]], sizeof(ImDrawVert));
+    }
+    if (layer_valid && h == layer_hash) {
+      ++timings.cache_hits;
+      clear(false);  // the layer's box covers the panel
+      copy_box(layer_tex, target_tex, layer);
+    } else {
+      ++timings.cache_misses;
+      clear(true);
+      for (const Item& it : items)
+        if (it.is_static) draw_item(dd, it);
+      glDisable(GL_SCISSOR_TEST);
+      if (!layer_tex) {
+        glGenTextures(1, &layer_tex);
+        glBindTexture(GL_TEXTURE_2D, layer_tex);
+        glTexStorage2D(GL_TEXTURE_2D, 1, GL_RGBA8, width, height);
+      }
+      copy_box(target_tex, layer_tex, layer);
+      layer_valid = glGetError() == GL_NO_ERROR;
+      layer_hash = h;
+    }
+    for (const Item& it : items)
+      if (!it.is_static) draw_item(dd, it);
     glDisable(GL_SCISSOR_TEST);
   }
 };
@@ -211,6 +457,7 @@ Canvas::Canvas(int width, int height, float font_px) : impl_(std::make_unique<Im
                           reinterpret_cast<void*>(offsetof(ImDrawVert, uv)));
     glVertexAttribPointer(2, 4, GL_UNSIGNED_BYTE, GL_TRUE, sizeof(ImDrawVert),
                           reinterpret_cast<void*>(offsetof(ImDrawVert, col)));
+    I.make_target();
     if (glGetError() != GL_NO_ERROR) throw RenderError("GL setup failed");
   } catch (...) {
     ImGui::DestroyContext(I.imgui);
@@ -226,6 +473,9 @@ Canvas::~Canvas() {
     glDeleteBuffers(1, &I.ibo);
     glDeleteVertexArrays(1, &I.vao);
     glDeleteTextures(1, &I.font_tex);
+    if (I.layer_tex) glDeleteTextures(1, &I.layer_tex);
+    glDeleteTextures(1, &I.target_tex);
+    glDeleteFramebuffers(1, &I.fbo);
     glDeleteProgram(I.program);
   }
   ImGui::DestroyContext(I.imgui);
@@ -241,6 +491,7 @@ ImFont* Canvas::title_font() const { return impl_->title; }
 
 ImDrawList* Canvas::begin(Rgba bg, const float* panel, Rgba pc) {
   Impl& I = *impl_;
+  I.t_begin = Clock::now();
   I.make_current();
   ImGuiIO& io = ImGui::GetIO();
   io.DisplaySize = ImVec2(static_cast<float>(I.width), static_cast<float>(I.height));
@@ -250,19 +501,18 @@ ImDrawList* Canvas::begin(Rgba bg, const float* panel, Rgba pc) {
     io.DeltaTime = 1.0f / 30.0f;
     io.MousePos = ImVec2(-FLT_MAX, -FLT_MAX);  // no mouse: nothing hovers
   }
-  glClearColor(bg.r / 255.0f, bg.g / 255.0f, bg.b / 255.0f, 1.0f);
-  glClear(GL_COLOR_BUFFER_BIT);
+  I.bg = bg;
+  I.panel = {};
   I.clear_hash = (static_cast<std::uint64_t>(bg.r) << 16 | bg.g << 8 | bg.b) * 0x9E3779B97F4A7C15ull;
   if (panel && panel[2] > panel[0] && panel[3] > panel[1]) {
     for (int i = 0; i < 4; ++i)
       I.clear_hash = (I.clear_hash ^ static_cast<std::uint64_t>(std::lround(panel[i]))) * 0x100000001B3ull;
     I.clear_hash ^= (static_cast<std::uint64_t>(pc.r) << 16 | pc.g << 8 | pc.b) << 24;
-    glEnable(GL_SCISSOR_TEST);
-    glScissor(static_cast<GLint>(panel[0]), static_cast<GLint>(I.height - panel[3]),
-              static_cast<GLsizei>(panel[2] - panel[0]), static_cast<GLsizei>(panel[3] - panel[1]));
-    glClearColor(pc.r / 255.0f, pc.g / 255.0f, pc.b / 255.0f, 1.0f);
-    glClear(GL_COLOR_BUFFER_BIT);
-    glDisable(GL_SCISSOR_TEST);
+    // The scissor the panel was always cleared with (x, y from the bottom, w, h), as a box.
+    const int sx = static_cast<int>(panel[0]), sy = static_cast<int>(I.height - panel[3]);
+    const int sw = static_cast<int>(panel[2] - panel[0]), sh = static_cast<int>(panel[3] - panel[1]);
+    I.panel = {sx, I.height - sy - sh, sx + sw, I.height - sy};
+    I.panel_colour = pc;
   }
   ImGui::NewFrame();
   return ImGui::GetBackgroundDrawList();
@@ -271,28 +521,10 @@ ImDrawList* Canvas::begin(Rgba bg, const float* panel, Rgba pc) {
 void Canvas::end(Image& out) {
   Impl& I = *impl_;
   ImGui::Render();
-  I.draw(ImGui::GetDrawData());
-  glFinish();  // the buffer is valid only after this
-  if (out.width != I.width || out.height != I.height) out = Image(I.width, I.height);
-  std::memcpy(out.rgba.data(), I.buffer.data(), I.buffer.size());
+  I.timings.build_ms = ms_since(I.t_begin);
+  I.rasterise(ImGui::GetDrawData(), out);
 }
 
-namespace {
-
-// 64-bit multiply-xor hash of a byte range, 8 bytes a step.
-std::uint64_t mix(std::uint64_t h, const void* data, std::size_t n) {
-  const auto* p = static_cast<const unsigned char*>(data);
-  for (; n >= 8; n -= 8, p += 8) {
-    std::uint64_t w;
-    std::memcpy(&w, p, 8);
-    h = (h ^ w) * 0x100000001B3ull;
-    h ^= h >> 29;
-  }
-  for (; n > 0; --n, ++p) h = (h ^ *p) * 0x100000001B3ull;
-  return h;
-}
-
-}  // namespace
 
 bool Canvas::end_if_changed(Image& out) {
   Impl& I = *impl_;
@@ -312,15 +544,18 @@ bool Canvas::end_if_changed(Image& out) {
   }
   if (h == I.drawn_hash && out.width == I.width && out.height == I.height) return false;
   I.drawn_hash = h;
-  I.draw(ImGui::GetDrawData());
-  glFinish();
-  if (out.width != I.width || out.height != I.height) out = Image(I.width, I.height);
-  std::memcpy(out.rgba.data(), I.buffer.data(), I.buffer.size());
+  I.timings.build_ms = ms_since(I.t_begin);
+  I.rasterise(ImGui::GetDrawData(), out);
   return true;
 }
 
 void Canvas::discard() { ImGui::EndFrame(); }
 
 void Canvas::set_input(std::function<void(ImGuiIO&)> f) { impl_->input = std::move(f); }
+
+void Canvas::static_begin(ImDrawList* dl) { dl->AddCallback(static_begin_cb, nullptr); }
+void Canvas::static_end(ImDrawList* dl) { dl->AddCallback(static_end_cb, nullptr); }
+const CanvasTimings& Canvas::timings() const { return impl_->timings; }
+void Canvas::set_static_layer(bool on) { impl_->layer_on = on; }
 
 }  // namespace slidelink::render

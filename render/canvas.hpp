@@ -24,6 +24,15 @@ namespace slidelink::render {
 // fonts-dejavu-core; throws RenderError naming every place tried.
 std::string find_font();
 
+// Where the last frame's time went (render_bench's profile). [ms]
+struct CanvasTimings {
+  double build_ms = 0;   // begin() to the end of ImGui::Render(): the caller's draw lists, ImGui's layout
+  double submit_ms = 0;  // GL calls (llvmpipe bins the triangles)
+  double raster_ms = 0;  // glReadPixels: waiting for the rasteriser, the copy into the caller's image
+  double copy_ms = 0;    // any further copy (none: frames are read straight into the image)
+  long cache_hits = 0, cache_misses = 0, cache_unsafe = 0;  // static-layer uses since construction
+};
+
 class Canvas {
  public:
   // font_px: height of the body font in pixels (a title font is 1.35x).
@@ -59,6 +68,19 @@ class Canvas {
   // time step in begin(), before ImGui's new frame. Without it every frame
   // has no mouse and a 1/30 s step.
   void set_input(std::function<void(ImGuiIO&)> f);
+
+  // Static layer: ImGui draw commands between static_begin(dl) and
+  // static_end(dl) (in any draw list) that are the same as the last frame's
+  // are not drawn again; their pixels (with the clears under them) are copied
+  // in from the frame that drew them. Used only where that gives the same
+  // pixels as drawing everything: no other command drawn before a static one
+  // may touch its bounding box (checked each frame; otherwise the frame is
+  // drawn in full). Each frame's clears must then be the same too.
+  static void static_begin(ImDrawList* dl);
+  static void static_end(ImDrawList* dl);
+  // Off: every command is drawn every frame (the tests' reference).
+  void set_static_layer(bool on);
+  const CanvasTimings& timings() const;
 
  private:
   struct Impl;

@@ -34,10 +34,11 @@ class NullSink final : public FrameSink {
 
 // DIR/frame_000000.png ...; each file appears complete (temp + rename). The
 // directory is created if missing. On failure the frames written so far are
-// removed.
+// removed. Frames are compressed on `threads` workers (0: one per core, at
+// most 4) while the caller draws the next ones; write() only copies the rows.
 class PngSequenceSink final : public FrameSink {
  public:
-  explicit PngSequenceSink(std::string dir);
+  explicit PngSequenceSink(std::string dir, int threads = 0);
   ~PngSequenceSink() override;
   void open(int width, int height, int fps) override;
   void write(const Image& frame) override;
@@ -45,7 +46,11 @@ class PngSequenceSink final : public FrameSink {
   static std::string frame_name(long index);  // "frame_000042.png"
 
  private:
+  struct Pool;
+  void stop();  // ends the workers (after the queued frames unless one failed)
   std::string dir_;
+  int threads_;
+  std::unique_ptr<Pool> pool_;
   long next_ = 0;
   bool finished_ = false;
 };
@@ -79,5 +84,7 @@ struct Mp4Options {
 // tagged to match the RGB->YUV conversion, packet durations set, +faststart.
 // Throws RenderError at construction when libx264 is not available.
 std::unique_ptr<FrameSink> make_mp4_sink(const std::string& path, const Mp4Options& opt = {});
+// With extra libx264 options, "key=value:key=value" (render_bench's experiments).
+std::unique_ptr<FrameSink> make_mp4_sink(const std::string& path, const Mp4Options& opt, const std::string& x264_params);
 
 }  // namespace slidelink::render

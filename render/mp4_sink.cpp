@@ -1,6 +1,8 @@
 // H.264/MP4 writer through libavcodec + libavformat.
+#include <algorithm>
 #include <cstdio>
 #include <memory>
+#include <thread>
 
 extern "C" {
 #include <libavcodec/avcodec.h>
@@ -25,7 +27,8 @@ std::string av_error(int code) {
 
 class Mp4Sink final : public FrameSink {
  public:
-  Mp4Sink(const std::string& path, const Mp4Options& opt) : tmp_(path, ".mp4"), opt_(opt) {
+  Mp4Sink(const std::string& path, const Mp4Options& opt, std::string params)
+      : tmp_(path, ".mp4"), opt_(opt), params_(std::move(params)) {
     av_log_set_level(AV_LOG_ERROR);  // libx264/mp4 chatter is not for our users
     codec_ = avcodec_find_encoder_by_name("libx264");
     if (!codec_)
@@ -50,7 +53,11 @@ class Mp4Sink final : public FrameSink {
     enc_->framerate = AVRational{fps, 1};
     enc_->pix_fmt = AV_PIX_FMT_YUV420P;
     enc_->gop_size = 2 * fps;
-    enc_->thread_count = opt_.threads;
+    // Automatic: every core but the renderer's (render_animation draws the
+    // next frame meanwhile); one x264 thread on 2 cores took the least CPU and
+    // wall time (docs/performance.md, "Rendering").
+    const int cores = static_cast<int>(std::thread::hardware_concurrency());
+    enc_->thread_count = opt_.threads > 0 ? opt_.threads : std::max(1, cores - 1);
     // Tags that match the conversion below: BT.709 matrix, limited range.
     enc_->color_range = AVCOL_RANGE_MPEG;
     enc_->colorspace = AVCOL_SPC_BT709;
@@ -59,6 +66,8 @@ class Mp4Sink final : public FrameSink {
     if (fmt_->oformat->flags & AVFMT_GLOBALHEADER) enc_->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
     av_opt_set(enc_->priv_data, "preset", opt_.preset.c_str(), 0);
     av_opt_set_int(enc_->priv_data, "crf", opt_.crf, 0);
+    if (!params_.empty() && av_opt_set(enc_->priv_data, "x264-params", params_.c_str(), 0) < 0)
+      throw RenderError("MP4: bad x264 parameters '" + params_ + "'");
     check(avcodec_open2(enc_, codec_, nullptr), "opening libx264");
 
     st_ = avformat_new_stream(fmt_, nullptr);
@@ -140,6 +149,7 @@ class Mp4Sink final : public FrameSink {
 
   AtomicPath tmp_;  // first member: the temporary is removed after the file is closed
   Mp4Options opt_;
+  std::string params_;  // extra libx264 options
   const AVCodec* codec_ = nullptr;
   AVFormatContext* fmt_ = nullptr;
   AVCodecContext* enc_ = nullptr;
@@ -153,7 +163,11 @@ class Mp4Sink final : public FrameSink {
 }  // namespace
 
 std::unique_ptr<FrameSink> make_mp4_sink(const std::string& path, const Mp4Options& opt) {
-  return std::make_unique<Mp4Sink>(path, opt);
+  return std::make_unique<Mp4Sink>(path, opt, std::string());
+}
+
+std::unique_ptr<FrameSink> make_mp4_sink(const std::string& path, const Mp4Options& opt, const std::string& x264_params) {
+  return std::make_unique<Mp4Sink>(path, opt, x264_params);
 }
 
 }  // namespace slidelink::render

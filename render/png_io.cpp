@@ -1,5 +1,6 @@
 #include "render/png_io.hpp"
 
+#include <libdeflate.h>
 #include <png.h>
 
 #include <cerrno>
@@ -28,30 +29,80 @@ struct File {
 }
 void png_warning_cb(png_structp, png_const_charp) {}
 
-// The setjmp frames hold only plain data: no C++ destructor is skipped.
-bool write_rows(std::FILE* f, const Image& img, std::vector<std::uint8_t>& rgb, std::string& err) {
-  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &err, png_error_cb, png_warning_cb);
-  if (!png) return err = "png_create_write_struct failed", false;
-  png_infop info = png_create_info_struct(png);
-  if (!info || setjmp(png_jmpbuf(png))) {
-    png_destroy_write_struct(&png, &info);
-    return false;
-  }
-  png_init_io(png, f);
-  png_set_compression_level(png, 1);
-  png_set_filter(png, 0, PNG_FILTER_NONE);
-  png_set_IHDR(png, info, static_cast<png_uint_32>(img.width), static_cast<png_uint_32>(img.height), 8,
-               PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-  png_write_info(png, info);
-  for (int y = 0; y < img.height; ++y) {
-    const std::uint8_t* src = &img.rgba[static_cast<std::size_t>(y) * img.width * 4];
-    for (int x = 0; x < img.width; ++x) std::memcpy(&rgb[3 * x], &src[4 * x], 3);
-    png_write_row(png, rgb.data());
-  }
-  png_write_end(png, info);
-  png_destroy_write_struct(&png, &info);
-  return true;
+// One compressor per thread that writes PNGs (it holds ~0.5 MB of tables).
+struct Compressor {
+  libdeflate_compressor* c = libdeflate_alloc_compressor(1);  // level: docs/performance.md, "PNG frames"
+  ~Compressor() { libdeflate_free_compressor(c); }
+};
+libdeflate_compressor* thread_compressor() {
+  thread_local Compressor k;
+  if (!k.c) throw RenderError("PNG: out of memory (libdeflate)");
+  return k.c;
 }
+
+void put32(std::uint8_t* p, std::uint32_t v) {
+  p[0] = static_cast<std::uint8_t>(v >> 24), p[1] = static_cast<std::uint8_t>(v >> 16);
+  p[2] = static_cast<std::uint8_t>(v >> 8), p[3] = static_cast<std::uint8_t>(v);
+}
+// length, type, data, CRC of type + data: 12 + n bytes at p.
+void chunk(std::uint8_t* p, const char* type, const std::uint8_t* data, std::uint32_t n) {
+  put32(p, n);
+  std::memcpy(p + 4, type, 4);
+  if (n) std::memcpy(p + 8, data, n);
+  put32(p + 8 + n, libdeflate_crc32(0, p + 4, n + 4));
+}
+
+}  // namespace
+
+void pack_png_rows(const Image& img, PngRows& rows) {
+  const std::size_t w = static_cast<std::size_t>(img.width), h = static_cast<std::size_t>(img.height);
+  const std::size_t row = 1 + 3 * w;  // filter byte + RGB
+  rows.width = img.width, rows.height = img.height;
+  rows.data.resize(row * h);
+  for (std::size_t y = 0; y < h; ++y) {
+    const std::uint8_t* src = &img.rgba[y * w * 4];
+    std::uint8_t* dst = &rows.data[y * row];
+    *dst++ = 0;  // filter None: the fastest at this file size (docs/performance.md)
+    for (std::size_t x = 0; x < w; ++x, src += 4, dst += 3) dst[0] = src[0], dst[1] = src[1], dst[2] = src[2];
+  }
+}
+
+void encode_png_rows(const PngRows& rows, std::vector<std::uint8_t>& out) {
+  libdeflate_compressor* c = thread_compressor();
+  const std::size_t bound = libdeflate_zlib_compress_bound(c, rows.data.size());
+  constexpr std::size_t head = 8 + 25 + 8;  // signature, IHDR chunk, IDAT's length and type
+  out.resize(head + bound + 4 + 12);
+  std::uint8_t* p = out.data();
+  static const std::uint8_t sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  std::memcpy(p, sig, 8);
+  std::uint8_t ihdr[13];
+  put32(ihdr, static_cast<std::uint32_t>(rows.width));
+  put32(ihdr + 4, static_cast<std::uint32_t>(rows.height));
+  ihdr[8] = 8, ihdr[9] = 2, ihdr[10] = 0, ihdr[11] = 0, ihdr[12] = 0;  // 8-bit RGB, deflate, filters, no interlace
+  chunk(p + 8, "IHDR", ihdr, 13);
+  const std::size_t z = libdeflate_zlib_compress(c, rows.data.data(), rows.data.size(), p + head, bound);
+  if (z == 0 || z > 0x7fffffffu) throw RenderError("PNG: compression failed");
+  put32(p + head - 8, static_cast<std::uint32_t>(z));  // one IDAT chunk
+  std::memcpy(p + head - 4, "IDAT", 4);
+  put32(p + head + z, libdeflate_crc32(0, p + head - 4, z + 4));
+  chunk(p + head + z + 4, "IEND", nullptr, 0);
+  out.resize(head + z + 4 + 12);
+}
+
+void write_file_or_throw(const std::string& path, const std::vector<std::uint8_t>& bytes) {
+  AtomicPath tmp(path, ".png");
+  {
+    File f{std::fopen(tmp.temp().c_str(), "wb")};
+    if (!f.f) throw RenderError("cannot create " + path + ": " + std::strerror(errno));
+    const bool wrote = std::fwrite(bytes.data(), 1, bytes.size(), f.f) == bytes.size();
+    const int rc = std::fclose(f.f);
+    f.f = nullptr;
+    if (!wrote || rc != 0) throw RenderError("writing " + path + ": " + std::strerror(errno));
+  }
+  commit_or_throw(tmp);
+}
+
+namespace {
 
 bool read_rows(std::FILE* f, Image& img, std::string& err) {
   png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &err, png_error_cb, png_warning_cb);
@@ -81,34 +132,20 @@ bool read_rows(std::FILE* f, Image& img, std::string& err) {
 
 void write_png(const std::string& path, const Image& img) {
   if (img.width <= 0 || img.height <= 0) throw RenderError("write_png: empty image");
-  AtomicPath tmp(path, ".png");
-  std::string err = "unknown libpng error";
-  std::vector<std::uint8_t> rgb(static_cast<std::size_t>(img.width) * 3);  // one row, RGB
-  {
-    File f{std::fopen(tmp.temp().c_str(), "wb")};
-    if (!f.f) throw RenderError("cannot create " + path + ": " + std::strerror(errno));
-    if (!write_rows(f.f, img, rgb, err)) throw RenderError("writing " + path + ": " + err);
-    const int rc = std::fclose(f.f);
-    f.f = nullptr;
-    if (rc != 0) throw RenderError("writing " + path + ": " + std::strerror(errno));
-  }
-  commit_or_throw(tmp);
+  thread_local PngRows rows;                    // reused: a frame sequence writes many
+  thread_local std::vector<std::uint8_t> bytes;
+  pack_png_rows(img, rows);
+  encode_png_rows(rows, bytes);
+  write_file_or_throw(path, bytes);
 }
 
 std::string encode_png(const Image& img) {
   if (img.width <= 0 || img.height <= 0) throw RenderError("encode_png: empty image");
-  char* data = nullptr;
-  std::size_t size = 0;
-  std::string err = "unknown libpng error";
-  std::vector<std::uint8_t> rgb(static_cast<std::size_t>(img.width) * 3);
-  std::FILE* f = ::open_memstream(&data, &size);
-  if (!f) throw RenderError(std::string("encode_png: ") + std::strerror(errno));
-  const bool ok = write_rows(f, img, rgb, err);
-  std::fclose(f);  // sets data and size
-  std::string out = ok && data ? std::string(data, size) : std::string();
-  std::free(data);
-  if (!ok) throw RenderError("encode_png: " + err);
-  return out;
+  PngRows rows;
+  std::vector<std::uint8_t> bytes;
+  pack_png_rows(img, rows);
+  encode_png_rows(rows, bytes);
+  return std::string(bytes.begin(), bytes.end());
 }
 
 Image read_png(const std::string& path) {

@@ -1,8 +1,10 @@
 #pragma once
-// PNG files through libpng. Writing uses the fast settings (zlib level 1, no
-// row filter: docs/performance-notes.md).
+// PNG files. Written as 8-bit RGB with libdeflate (level 1, no row filter:
+// docs/performance.md, "PNG frames"), read through libpng.
 
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include "render/image.hpp"
 
@@ -14,6 +16,18 @@ void write_png(const std::string& path, const Image& img);
 
 // The same PNG in memory (slidelink serve's frames). Throws RenderError.
 std::string encode_png(const Image& img);
+
+// The same in steps, for writers that spread frames over threads
+// (PngSequenceSink): the image's rows as deflate input (filter byte + RGB),
+// then the file's bytes from them (the calling thread's compressor), then the
+// file (a temporary renamed; RenderError on failure, nothing left).
+struct PngRows {
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> data;
+};
+void pack_png_rows(const Image& img, PngRows& rows);
+void encode_png_rows(const PngRows& rows, std::vector<std::uint8_t>& file);
+void write_file_or_throw(const std::string& path, const std::vector<std::uint8_t>& bytes);
 
 // Reads any 8-bit PNG into RGBA. Throws RenderError.
 Image read_png(const std::string& path);

@@ -261,10 +261,15 @@ void SceneRenderer::draw_overlay(Canvas& canvas, std::size_t k) const {
                                  ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoInputs |
                                  ImGuiWindowFlags_NoFocusOnAppearing | ImGuiWindowFlags_NoNav;
   ImGui::Begin("##slidelink_panel", nullptr, flags);
+  // What does not change from frame to frame is marked static: Canvas draws
+  // it once and copies its pixels in after that (docs/performance.md).
+  ImDrawList* wl = ImGui::GetWindowDrawList();
   panel_status(canvas, k);
+  Canvas::static_begin(wl);
   ImGui::Separator();
   panel_legend(k);
   ImGui::Separator();
+  Canvas::static_end(wl);
   panel_tip_chart(fs, k);
   ImGui::End();
   ImGui::PopStyleColor(2);
@@ -275,6 +280,8 @@ void SceneRenderer::draw_overlay(Canvas& canvas, std::size_t k) const {
 void SceneRenderer::panel_status(Canvas& canvas, std::size_t k) const {
   const Model& m = run_.model;
   const FrameState& f = run_.frames[k];
+  ImDrawList* wl = ImGui::GetWindowDrawList();
+  Canvas::static_begin(wl);
   ImGui::PushFont(canvas.title_font());
   ImGui::TextUnformatted(title_.c_str());
   ImGui::PopFont();
@@ -284,6 +291,7 @@ void SceneRenderer::panel_status(Canvas& canvas, std::size_t k) const {
     ImGui::PopStyleColor();
   }
   ImGui::Separator();
+  Canvas::static_end(wl);
   ImGui::Text("t = %.3f s  / %.2f s", f.t, m.duration);
   ImGui::Text("free length L = %.4f m", f.kin.L.q);
   ImGui::Text("tip deflection = %+.3f mm", tip_mm_[k]);
@@ -297,8 +305,10 @@ void SceneRenderer::panel_status(Canvas& canvas, std::size_t k) const {
     ImGui::Text("\u03c4\u2081 = %+.2f N m   \u03c4\u2082 = %+.2f N m", f.joints.torque1, f.joints.torque2);
     ImGui::Text("slide force = %+.2f N", f.joints.slide_force);
   }
+  Canvas::static_begin(wl);
   ImGui::TextUnformatted(mag_text_.c_str());
   ImGui::Text("%d elements, %s formulation", m.beam.elements, to_string(m.formulation));
+  Canvas::static_end(wl);
 }
 
 // Legend: only what this case has.
@@ -329,6 +339,7 @@ void SceneRenderer::panel_legend(std::size_t k) const {
 void SceneRenderer::panel_tip_chart(float fs, std::size_t k) const {
   const double duration = run_.model.duration;
   ImDrawList* wl = ImGui::GetWindowDrawList();
+  Canvas::static_begin(wl);
   ImGui::TextUnformatted("tip deflection [mm]");
   const ImVec2 p0 = ImGui::GetCursorScreenPos();
   const float cw = ImGui::GetContentRegionAvail().x;
@@ -343,6 +354,8 @@ void SceneRenderer::panel_tip_chart(float fs, std::size_t k) const {
   };
   const float y0 = p1.y - ch * (0.0f - tip_mm_lo_) / (tip_mm_hi_ - tip_mm_lo_);
   wl->AddLine(ImVec2(p0.x, y0), ImVec2(p1.x, y0), IM_COL32(90, 96, 108, 255));
+  Canvas::static_end(wl);
+  // The curve, its dot and the range labels drawn over them: every frame.
   std::vector<ImVec2> curve(k + 1);
   for (std::size_t j = 0; j <= k; ++j) curve[j] = px(j);
   if (k > 0) wl->AddPolyline(curve.data(), static_cast<int>(curve.size()), col(palette::trace), 0, 1.5f);
@@ -353,7 +366,9 @@ void SceneRenderer::panel_tip_chart(float fs, std::size_t k) const {
   std::snprintf(lab, sizeof lab, "%+.2f", tip_mm_lo_);
   wl->AddText(ImVec2(p0.x + 3, p1.y - fs - 1), IM_COL32(150, 156, 168, 255), lab);
   ImGui::Dummy(ImVec2(cw, ch));
+  Canvas::static_begin(wl);
   ImGui::Text("0 .. %.2f s", duration);
+  Canvas::static_end(wl);
 }
 
 }  // namespace slidelink::render

@@ -2,6 +2,8 @@
 // is, where the deformed beam is, that the panel has text.
 #include <doctest/doctest.h>
 
+#include <imgui.h>
+
 #include <cmath>
 
 #include "core/shape.hpp"
@@ -197,5 +199,44 @@ TEST_SUITE("overlay") {
     CHECK(panel > 100.0f);
     CHECK(bright[1] > 150);  // a few lines of glyphs (10 px font: thin strokes)
     CHECK(bright[0] == 0);
+  }
+
+  TEST_CASE("the overlay's static layer gives the pixels of drawing everything, frame after frame") {
+    // Issue 19: the panel's unchanging parts are drawn once and copied in
+    // after that. The reference is the same canvas code with the layer off
+    // (every command drawn in order, as before the layer existed).
+    const Model m = fig04_model(1.2);
+    const RunRecord run = record_run(m, 0.05);
+    REQUIRE(run.ok);
+    const int W = 480, H = 270;
+    Canvas fast(W, H, font_px_for(H)), full(W, H, font_px_for(H));
+    full.set_static_layer(false);
+    for (int unsafe = 0; unsafe < 2; ++unsafe) {
+      SceneOptions so;
+      // A scene primitive over the panel, drawn before it: copying the layer
+      // in would not be exact, so the canvas must draw everything.
+      if (unsafe)
+        so.annotate = [](ImDrawList* dl, const SceneRenderer&, std::size_t) {
+          dl->AddRectFilled(ImVec2(2, 2), ImVec2(60, 200), IM_COL32(200, 40, 40, 128));
+        };
+      const SceneRenderer scene(run, W, H, so);
+      const CanvasTimings before = fast.timings();
+      Image a, b;
+      long differing = 0;
+      for (std::size_t k = 0; k < run.frames.size(); ++k) {
+        scene.draw(fast, k, a);
+        scene.draw(full, k, b);
+        differing += a.rgba != b.rgba;
+      }
+      CHECK(differing == 0);
+      const CanvasTimings& after = fast.timings();
+      if (unsafe) {
+        CHECK(after.cache_unsafe - before.cache_unsafe == static_cast<long>(run.frames.size()));
+      } else {
+        // Mostly copied (a frame whose changing text comes within a pixel
+        // of a static line is drawn in full).
+        CHECK(after.cache_hits - before.cache_hits >= static_cast<long>(run.frames.size()) / 2);
+      }
+    }
   }
 }

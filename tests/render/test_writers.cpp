@@ -14,6 +14,7 @@ extern "C" {
 #include "render/animation.hpp"
 #include "render/frame_sink.hpp"
 #include "render/png_io.hpp"
+#include "render/yuv.hpp"
 
 using namespace slidelink;
 using namespace slidelink::render;
@@ -150,6 +151,60 @@ TEST_SUITE("writers") {
       // destroyed without finish(): a failed render
     }
     CHECK(std::filesystem::is_empty(dir.path / "bad"));
+  }
+
+  TEST_CASE("PNG frame sequence: a frame its worker cannot write fails the sequence, and nothing is left") {
+    TempDir dir("seqfail");
+    const auto out = dir.path / "frames";
+    {
+      PngSequenceSink sink(out.string(), 2);
+      sink.open(16, 8, 30);
+      // A directory where frame 1 goes: its rename fails on a worker thread.
+      std::filesystem::create_directory(out / PngSequenceSink::frame_name(1));
+      bool threw = false;
+      try {
+        for (int k = 0; k < 8; ++k) sink.write(flat(16, 8, {4, 5, 6, 255}));
+        sink.finish();
+      } catch (const RenderError&) {
+        threw = true;
+      }
+      CHECK(threw);
+    }
+    // The frames written are gone and no temporary is left (the empty
+    // blocker goes too: it has a frame's name).
+    CHECK(std::filesystem::is_empty(out));
+  }
+
+  TEST_CASE("RGBA -> yuv420p: the fast path gives the portable loop's bytes") {
+    std::mt19937 rng(11);
+    for (int w : {2, 30, 32, 34, 66, 1280}) {
+      const int h = 6;
+      std::vector<std::uint8_t> rgba(static_cast<std::size_t>(w) * h * 4);
+      for (auto& b : rgba) b = static_cast<std::uint8_t>(rng());
+      for (int i = 0; i < 8 && i < w; ++i) rgba[4 * i] = rgba[4 * i + 1] = rgba[4 * i + 2] = i % 2 ? 255 : 0;  // extremes
+      const std::size_t n = static_cast<std::size_t>(w) * h * 3 / 2;
+      std::vector<std::uint8_t> fast(n), ref(n);
+      auto planes = [&](std::vector<std::uint8_t>& o, auto f) {
+        std::uint8_t* y = o.data();
+        std::uint8_t* u = y + static_cast<std::size_t>(w) * h;
+        f(rgba.data(), w, h, y, w, u, w / 2, u + static_cast<std::size_t>(w / 2) * (h / 2), w / 2);
+      };
+      planes(fast, rgba_to_yuv420p_bt709);
+      planes(ref, rgba_to_yuv420p_bt709_reference);
+      CHECK_MESSAGE(fast == ref, "width " << w);
+    }
+    // The formula itself: white, black and pure red at BT.709 limited range.
+    std::vector<std::uint8_t> px = {255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255};
+    std::uint8_t y[4], u, v;
+    rgba_to_yuv420p_bt709(px.data(), 2, 2, y, 2, &u, 1, &v, 1);
+    CHECK(y[0] == 235);
+    CHECK(u == 128);
+    CHECK(v == 128);
+    for (std::size_t i = 0; i < px.size(); i += 4) px[i] = 255, px[i + 1] = 0, px[i + 2] = 0;
+    rgba_to_yuv420p_bt709(px.data(), 2, 2, y, 2, &u, 1, &v, 1);
+    CHECK(y[0] == 63);   // 16 + 219 * 0.2126 = 62.6
+    CHECK(u == 102);     // 128 - 112 * 0.2126 / 0.9278 = 102.3
+    CHECK(v == 240);     // 128 + 112
   }
 }
 
