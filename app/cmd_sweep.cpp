@@ -106,14 +106,6 @@ std::string run_label(const Plan& p, const Run& r) {
   return s;
 }
 
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return {};
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 // ---- sweep-run: one run in this process -------------------------------------
 
 // Runs case `id` of DIR and writes trace.csv, then result.json. 0 when the
@@ -124,7 +116,7 @@ int run_one(const std::string& dir, const std::string& id, bool error_estimate, 
   const double cpu0 = cpu_now();
   const std::string rd = run_dir(dir, id);
   log_event(dir, "start " + id + " " + host_name() + " " + std::to_string(::getpid()));
-  const std::string text = read_text(rd + "/case.json");
+  const std::string text = sweep::read_text(rd + "/case.json");
   const json j = json::parse(text, nullptr, false);
   if (text.empty() || j.is_discarded() || case_hash(j) != id)
     return fail(cmd, rd + "/case.json is missing or not the case of run " + id + " (rerun slidelink sweep to rewrite the plan)", io_error);

@@ -481,20 +481,7 @@ struct Canvas::Impl {
         glClear(GL_COLOR_BUFFER_BIT);
       }
     }
-    glViewport(0, 0, width, height);
-    glEnable(GL_BLEND);
-    glBlendEquation(GL_FUNC_ADD);
-    glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
-    glDisable(GL_CULL_FACE);
-    glDisable(GL_DEPTH_TEST);
-    glUseProgram(program);
-    const float R_ = L + dd->DisplaySize.x, B = Tp + dd->DisplaySize.y;
-    const float proj[16] = {2 / (R_ - L), 0, 0, 0, 0, 2 / (Tp - B), 0, 0, 0, 0, -1, 0,
-                            (R_ + L) / (L - R_), (Tp + B) / (B - Tp), 0, 1};
-    glUniformMatrix4fv(proj_loc, 1, GL_FALSE, proj);
-    glBindVertexArray(vao);
-    glBindBuffer(GL_ARRAY_BUFFER, vbo);
-    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ibo);
+    set_state(dd);
     for (int n = 0; n < dd->CmdListsCount; ++n) {
       const ImDrawList* cl = dd->CmdLists[n];
       glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(cl->VtxBuffer.Size) * sizeof(ImDrawVert),

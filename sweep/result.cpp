@@ -58,13 +58,6 @@ void cell(std::string& out, const std::string& s) {  // quoted when it must be (
   out += '"';
 }
 
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return {};
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 }  // namespace
 
@@ -304,6 +297,14 @@ void log_event(const std::string& dir, const std::string& line) {
   const std::string l = line + "\n";
   [[maybe_unused]] const ssize_t n = ::write(fd, l.data(), l.size());
   ::close(fd);
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return {};
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
 }
 
 }  // namespace slidelink::sweep

@@ -96,4 +96,7 @@ Summary build_summary(const std::string& dir, const Plan& plan);
 // Appends one line to DIR/sweep.log (O_APPEND: whole lines from concurrent workers).
 void log_event(const std::string& dir, const std::string& line);
 
+// A whole file as bytes; empty when it cannot be read.
+std::string read_text(const std::string& path);
+
 }  // namespace slidelink::sweep
