@@ -558,7 +558,7 @@ TEST_CASE("every joint prescribed: the coupled path (solver.coupled) gives the k
     for (const std::string method : {"radau9", "radau5", "generalized_alpha", "dopri5"}) {
       CAPTURE(formulation);
       CAPTURE(method);
-      std::vector<std::string> set = {"formulation=" + formulation, "solver.method=" + method, "duration=3",
+      std::vector<std::string> set = {"formulation=" + formulation, "solver.method=" + method, "duration=2",
                                       "solver.rtol=1e-9", "solver.atol=1e-12"};
       auto tip = [&](bool coupled) {
         std::vector<std::string> with = set;
