@@ -267,16 +267,15 @@ InverseDynamics rigid_rows(const Model& m, const Kinematics& k, const MeshStatus
     // Lagrange's rows d/dt(dT/dp') - dT/dp of the convective dT, with
     // S' = L', theta' = theta1' + theta2', v_perp = l_s theta1' cos theta2.
     const Convective c = convective_integrals(m, k, e);
-    const double ls_ = m.arm.shoulder_length, c2_ = std::cos(k.theta2.q), s2_ = std::sin(k.theta2.q);
-    const double th1d = k.theta1.qd, th2d = k.theta2.qd;
-    const double vp_d = ls_ * (k.theta1.qdd * c2_ - th1d * th2d * s2_);  // v_perp'
+    const double th2d = k.theta2.qd;  // theta1' is w1
+    const double vp_d = ls * (k.theta1.qdd * c2 - w1 * th2d * s2);  // v_perp'
     const double Phi1_d = Sd * c.Phi0 + c.Phi1_q;                        // x1' = S' for every point
     const double dPL = vp_d * c.Phi0 + v_perp * c.Phi0_d + wd * c.Phi1 + w * Phi1_d + c.Psi_d + Sdd * c.B2 +
                        Sd * c.B2_d;  // d/dt dT/dL'
     QL += dPL - Sd * w * c.Phi0;                                          // dT/dL = S' theta' Phi0
-    Qth += Sdd * c.Phi1 + Sd * Phi1_d + Sd * ls_ * th1d * s2_ * c.Phi0;   // d/dt(S' Phi1) - dT/dtheta2
+    Qth += Sdd * c.Phi1 + Sd * Phi1_d + Sd * ls * w1 * s2 * c.Phi0;   // d/dt(S' Phi1) - dT/dtheta2
     // theta1's row: d/dt(S' Phi1 + S' l_s cos theta2 Phi0), dT/dtheta1 = 0.
-    Q1_extra = ls_ * ((Sdd * c2_ - Sd * s2_ * (th1d + th2d)) * c.Phi0 + Sd * c2_ * c.Phi0_d);
+    Q1_extra = ls * ((Sdd * c2 - Sd * s2 * w) * c.Phi0 + Sd * c2 * c.Phi0_d);
     if (kEnergy) T += Sd * (v_perp * c.Phi0 + w * c.Phi1 + c.Psi) + 0.5 * Sd * Sd * c.B2;
   }
   InverseDynamics r;
