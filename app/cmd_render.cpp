@@ -85,9 +85,9 @@ int cmd_render(const RenderArgs& a) {
   if (!loaded) return code;
   const Model& m = *loaded;
   try {
-    // Open the writers before the (possibly long) simulation: a missing encoder fails fast.
+    // Made before the simulation: the MP4 sink loads libav* on a thread meanwhile.
     TeeSink sink;
-    if (!a.mp4.empty()) sink.add(make_mp4_sink(a.mp4, Mp4Options{a.preset, a.crf, 0}));
+    if (!a.mp4.empty()) sink.add(make_mp4_sink(a.mp4, Mp4Options{a.preset, a.crf, 0, a.bframes}));
     if (!a.png_dir.empty()) sink.add(std::make_unique<PngSequenceSink>(a.png_dir));
     const double frames = std::floor(m.duration * a.fps + 1e-9) + 1;
     Progress sim("render (simulating)", "frames", frames, a.quiet);

@@ -2,7 +2,7 @@
 // end, and the same frames drawn by matplotlib (Agg + FFMpegWriter / PNG) in
 // the same run, as a ratio.
 //
-//   render_bench [CASE.json] [--frames N] [--size WxH] [--preset P] [--x264-threads N]
+//   render_bench [CASE.json] [--frames N] [--size WxH] [--preset P] [--bframes N] [--x264-threads N]
 //                [--x264-params K=V:...] [--no-matplotlib] [--render-only] [--e2e-only]
 // LP_NUM_THREADS (llvmpipe's rasteriser threads) is read from the environment.
 #include <unistd.h>
@@ -184,13 +184,14 @@ int main(int argc, char** argv) {
     else if (a == "--size" && i + 1 < argc) std::sscanf(argv[++i], "%dx%d", &W, &H);
     else if (a == "--preset" && i + 1 < argc) preset = argv[++i];
     else if (a == "--x264-threads" && i + 1 < argc) mp4.threads = std::atoi(argv[++i]);
+    else if (a == "--bframes" && i + 1 < argc) mp4.bframes = std::atoi(argv[++i]);
     else if (a == "--x264-params" && i + 1 < argc) x264_params = argv[++i];
     else if (a == "--no-matplotlib") mpl = false;
     else if (a == "--render-only") render_only = true;  // the first stage alone (perf record)
     else if (a == "--e2e-only") e2e_only = true, mpl = false;  // the two pipelines alone (settings compared)
     else if (a[0] != '-') case_path = a;
     else {
-      std::fprintf(stderr, "usage: render_bench [CASE.json] [--frames N] [--size WxH] [--preset P] [--x264-threads N] "
+      std::fprintf(stderr, "usage: render_bench [CASE.json] [--frames N] [--size WxH] [--preset P] [--bframes N] [--x264-threads N] "
                            "[--x264-params K=V:...] [--no-matplotlib] [--render-only] [--e2e-only]\n");
       return 2;
     }
@@ -217,9 +218,9 @@ int main(int argc, char** argv) {
   const long N = static_cast<long>(run.frames.size());
   mp4.preset = preset;
   const char* lp = std::getenv("LP_NUM_THREADS");
-  std::printf("render_bench: %s, %ld frames %dx%d @ %d fps, %d elements; %u cores, LP_NUM_THREADS=%s, x264 threads %d (0: automatic)%s%s\n",
+  std::printf("render_bench: %s, %ld frames %dx%d @ %d fps, %d elements; %u cores, LP_NUM_THREADS=%s, x264 threads %d (0: automatic), B-frames %d (-1: the preset's)%s%s\n",
               m.name.c_str(), N, W, H, fps, m.beam.elements, std::thread::hardware_concurrency(), lp ? lp : "(unset)",
-              mp4.threads, x264_params.empty() ? "" : ", x264-params ", x264_params.c_str());
+              mp4.threads, mp4.bframes, x264_params.empty() ? "" : ", x264-params ", x264_params.c_str());
   std::printf("  %-44s %8.2f ms total (%.3f ms/frame)\n", "simulate (dense output at frame times)", sim_ms, sim_ms / N);
 
   // 1. Scene + overlay, kept in memory for the later stages.
@@ -308,8 +309,11 @@ int main(int argc, char** argv) {
     sink->open(W, H, fps);
     for (const Image& f : frames) sink->write(f);
     sink->finish();
-    std::printf("  %-44s %8.2f ms/frame\n", ("MP4 write (convert + x264 " + preset + " + mux)").c_str(),
-                ms(t0, Clock::now()) / N);
+    const double t_ms = ms(t0, Clock::now()) / N;
+    std::error_code size_ec;
+    const auto bytes = fs::file_size(tmp / "enc.mp4", size_ec);
+    std::printf("  %-44s %8.2f ms/frame  (%.1f KB/frame)\n", ("MP4 write (convert + x264 " + preset + " + mux)").c_str(),
+                t_ms, size_ec ? 0.0 : bytes / 1024.0 / N);
   }
   // 4. PNG frames alone: encoding in memory, then the files.
   {

@@ -25,4 +25,10 @@ target_compile_definitions(slidelink_render PRIVATE
 set_target_properties(slidelink_render PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(slidelink_render
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE PkgConfig::OSMESA PkgConfig::IMGUI PkgConfig::LIBAV PkgConfig::LIBDEFLATE PNG::PNG Threads::Threads)
+  PRIVATE PkgConfig::OSMESA PkgConfig::IMGUI PkgConfig::LIBDEFLATE PNG::PNG Threads::Threads ${CMAKE_DL_LIBS})
+# libav*'s headers only: mp4_sink.cpp opens the libraries with dlopen when an
+# MP4 is written, so PNG-only runs never load them (docs/performance.md).
+target_include_directories(slidelink_render PRIVATE
+  $<TARGET_PROPERTY:PkgConfig::LIBAV,INTERFACE_INCLUDE_DIRECTORIES>)
+target_compile_options(slidelink_render PRIVATE
+  $<TARGET_PROPERTY:PkgConfig::LIBAV,INTERFACE_COMPILE_OPTIONS>)

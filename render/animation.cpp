@@ -64,16 +64,14 @@ class FrameQueue {
 AnimationStats render_animation(const RunRecord& run, const AnimationOptions& opt, FrameSink& sink) {
   AnimationStats st;
   const auto t_start = Clock::now();
-  Canvas canvas(opt.width, opt.height, font_px_for(opt.height));
-  SceneRenderer scene(run, opt.width, opt.height, opt.scene);
-  st.magnify = scene.magnify();
-  sink.open(opt.width, opt.height, opt.fps);
-
   FrameQueue q(3);
   std::exception_ptr writer_error;
   double write_ms = 0.0;
+  // The writer opens the sink (an MP4's encoder, libav* if still loading)
+  // while this thread starts the canvas: they overlap (docs/performance.md, "Start-up").
   std::thread writer([&] {
     try {
+      sink.open(opt.width, opt.height, opt.fps);
       while (Image* img = q.take_full()) {
         const auto t0 = Clock::now();
         sink.write(*img);
@@ -86,10 +84,14 @@ AnimationStats render_animation(const RunRecord& run, const AnimationOptions& op
     }
   });
 
-  const long n = static_cast<long>(scene.frames());
+  long n = 0;
   double render_ms = 0.0;
   std::exception_ptr render_error;
   try {
+    Canvas canvas(opt.width, opt.height, font_px_for(opt.height));
+    SceneRenderer scene(run, opt.width, opt.height, opt.scene);
+    st.magnify = scene.magnify();
+    n = static_cast<long>(scene.frames());
     for (long k = 0; k < n; ++k) {
       Image* img = q.take_free();
       if (!img) break;  // the writer failed

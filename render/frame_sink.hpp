@@ -78,11 +78,16 @@ struct Mp4Options {
   std::string preset = "superfast";  // x264 speed preset (docs/performance-notes.md)
   int crf = 20;                     // x264 constant rate factor (lower = better)
   int threads = 0;                  // x264 threads, 0 = automatic
+  // B-frames, -1: the preset's (superfast: 3). None by default: x264
+  // superfast took 26-29% less time per frame for files 3% larger
+  // (docs/performance.md, "MP4: B-frames").
+  int bframes = 0;
 };
 
 // H.264 (libx264) in MP4 through libavformat: yuv420p, BT.709 limited range
 // tagged to match the RGB->YUV conversion, packet durations set, +faststart.
-// Throws RenderError at construction when libx264 is not available.
+// Starts loading libav* (on a thread, once per process); open() throws
+// RenderError when it or libx264 is not available.
 std::unique_ptr<FrameSink> make_mp4_sink(const std::string& path, const Mp4Options& opt = {});
 // With extra libx264 options, "key=value:key=value" (render_bench's experiments).
 std::unique_ptr<FrameSink> make_mp4_sink(const std::string& path, const Mp4Options& opt, const std::string& x264_params);

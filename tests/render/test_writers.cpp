@@ -38,6 +38,7 @@ struct VideoInfo {
   int colorspace = -1, color_range = -1;
   double first_mean_y = 0;  // mean luma of the first decoded frame [0, 255]
   double first_mean_u = 0, first_mean_v = 0;  // mean chroma of the first frame [0, 255]
+  long b_frames = 0;        // decoded frames coded as B pictures
 };
 
 // Decodes every frame back through libavformat + libavcodec.
@@ -74,6 +75,7 @@ VideoInfo probe(const std::string& path) {
             su += fr->data[1][y * fr->linesize[1] + x], sv += fr->data[2][y * fr->linesize[2] + x];
         v.first_mean_u = su / (fr->width * fr->height / 4), v.first_mean_v = sv / (fr->width * fr->height / 4);
       }
+      if (fr->pict_type == AV_PICTURE_TYPE_B) ++v.b_frames;
       ++v.frames;
     }
   };
@@ -236,6 +238,32 @@ TEST_SUITE("mp4") {
     // Cb = 128 + 224/255 (B - Y') / 1.8556 = 112.9, Cr = 128 + 224/255 (R - Y') / 1.5748 = 193.9.
     CHECK(v.first_mean_u == doctest::Approx(112.9).epsilon(0.03));
     CHECK(v.first_mean_v == doctest::Approx(193.9).epsilon(0.03));
+  }
+
+  TEST_CASE("B-frames: none by default, the preset's with bframes = -1") {
+    TempDir dir("mp4b");
+    const int W = 160, H = 96, N = 30;
+    auto encode = [&](const std::string& name, int bframes) {
+      const std::string path = (dir.path / name).string();
+      Mp4Options o;
+      o.bframes = bframes;
+      auto sink = make_mp4_sink(path, o);
+      sink->open(W, H, 30);
+      for (int k = 0; k < N; ++k) {  // a square moving 3 px a frame over a flat ground
+        Image img = flat(W, H, {30, 40, 60, 255});
+        for (int y = 30; y < 60; ++y)
+          for (int x = 0; x < 24; ++x) img.set((x + 3 * k) % W, y, {230, 200, 40, 255});
+        sink->write(img);
+      }
+      sink->finish();
+      return probe(path);
+    };
+    const VideoInfo none = encode("default.mp4", Mp4Options{}.bframes);
+    CHECK(none.frames == N);
+    CHECK(none.b_frames == 0);
+    const VideoInfo preset = encode("preset.mp4", -1);  // superfast: up to 3 B-frames
+    CHECK(preset.frames == N);
+    CHECK(preset.b_frames > 0);
   }
 
   TEST_CASE("a failed render leaves no file") {
