@@ -1,5 +1,6 @@
 #include "render/png_io.hpp"
 
+#include <immintrin.h>
 #include <libdeflate.h>
 #include <png.h>
 
@@ -54,7 +55,23 @@ void chunk(std::uint8_t* p, const char* type, const std::uint8_t* data, std::uin
 
 }  // namespace
 
+namespace {
+
+// RGBA -> RGB, 4 pixels per shuffle. Stores 16 bytes for 12: the caller
+// leaves at least 4 bytes of the row after each (the tail is scalar).
+__attribute__((target("ssse3"))) std::size_t pack_ssse3(const std::uint8_t* src, std::uint8_t* dst, std::size_t w) {
+  const __m128i rgb = _mm_setr_epi8(0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1);
+  std::size_t x = 0;
+  for (; x + 6 <= w; x += 4, src += 16, dst += 12)
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(dst),
+                     _mm_shuffle_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(src)), rgb));
+  return x;
+}
+
+}  // namespace
+
 void pack_png_rows(const Image& img, PngRows& rows) {
+  static const bool ssse3 = __builtin_cpu_supports("ssse3");
   const std::size_t w = static_cast<std::size_t>(img.width), h = static_cast<std::size_t>(img.height);
   const std::size_t row = 1 + 3 * w;  // filter byte + RGB
   rows.width = img.width, rows.height = img.height;
@@ -63,16 +80,21 @@ void pack_png_rows(const Image& img, PngRows& rows) {
     const std::uint8_t* src = &img.rgba[y * w * 4];
     std::uint8_t* dst = &rows.data[y * row];
     *dst++ = 0;  // filter None: the fastest at this file size (docs/performance.md)
-    for (std::size_t x = 0; x < w; ++x, src += 4, dst += 3) dst[0] = src[0], dst[1] = src[1], dst[2] = src[2];
+    std::size_t x = 0;
+    if (ssse3) {
+      x = pack_ssse3(src, dst, w);
+      src += 4 * x, dst += 3 * x;
+    }
+    for (; x < w; ++x, src += 4, dst += 3) dst[0] = src[0], dst[1] = src[1], dst[2] = src[2];
   }
 }
 
-void encode_png_rows(const PngRows& rows, std::vector<std::uint8_t>& out) {
+std::size_t encode_png_rows(const PngRows& rows, std::vector<std::uint8_t>& buf) {
   libdeflate_compressor* c = thread_compressor();
   const std::size_t bound = libdeflate_zlib_compress_bound(c, rows.data.size());
   constexpr std::size_t head = 8 + 25 + 8;  // signature, IHDR chunk, IDAT's length and type
-  out.resize(head + bound + 4 + 12);
-  std::uint8_t* p = out.data();
+  if (buf.size() < head + bound + 4 + 12) buf.resize(head + bound + 4 + 12);
+  std::uint8_t* p = buf.data();
   static const std::uint8_t sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   std::memcpy(p, sig, 8);
   std::uint8_t ihdr[13];
@@ -86,15 +108,15 @@ void encode_png_rows(const PngRows& rows, std::vector<std::uint8_t>& out) {
   std::memcpy(p + head - 4, "IDAT", 4);
   put32(p + head + z, libdeflate_crc32(0, p + head - 4, z + 4));
   chunk(p + head + z + 4, "IEND", nullptr, 0);
-  out.resize(head + z + 4 + 12);
+  return head + z + 4 + 12;
 }
 
-void write_file_or_throw(const std::string& path, const std::vector<std::uint8_t>& bytes) {
+void write_file_or_throw(const std::string& path, const std::uint8_t* bytes, std::size_t n) {
   AtomicPath tmp(path, ".png");
   {
     File f{std::fopen(tmp.temp().c_str(), "wb")};
     if (!f.f) throw RenderError("cannot create " + path + ": " + std::strerror(errno));
-    const bool wrote = std::fwrite(bytes.data(), 1, bytes.size(), f.f) == bytes.size();
+    const bool wrote = std::fwrite(bytes, 1, n, f.f) == n;
     const int rc = std::fclose(f.f);
     f.f = nullptr;
     if (!wrote || rc != 0) throw RenderError("writing " + path + ": " + std::strerror(errno));
@@ -135,8 +157,7 @@ void write_png(const std::string& path, const Image& img) {
   thread_local PngRows rows;                    // reused: a frame sequence writes many
   thread_local std::vector<std::uint8_t> bytes;
   pack_png_rows(img, rows);
-  encode_png_rows(rows, bytes);
-  write_file_or_throw(path, bytes);
+  write_file_or_throw(path, bytes.data(), encode_png_rows(rows, bytes));
 }
 
 std::string encode_png(const Image& img) {
@@ -144,8 +165,8 @@ std::string encode_png(const Image& img) {
   PngRows rows;
   std::vector<std::uint8_t> bytes;
   pack_png_rows(img, rows);
-  encode_png_rows(rows, bytes);
-  return std::string(bytes.begin(), bytes.end());
+  const std::size_t n = encode_png_rows(rows, bytes);
+  return std::string(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(n));
 }
 
 Image read_png(const std::string& path) {

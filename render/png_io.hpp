@@ -26,8 +26,10 @@ struct PngRows {
   std::vector<std::uint8_t> data;
 };
 void pack_png_rows(const Image& img, PngRows& rows);
-void encode_png_rows(const PngRows& rows, std::vector<std::uint8_t>& file);
-void write_file_or_throw(const std::string& path, const std::vector<std::uint8_t>& bytes);
+// Returns the file's length: its bytes are buf[0, length). buf is grown, never
+// shrunk, so a writer's buffer is not cleared again for every frame.
+std::size_t encode_png_rows(const PngRows& rows, std::vector<std::uint8_t>& buf);
+void write_file_or_throw(const std::string& path, const std::uint8_t* bytes, std::size_t n);
 
 // Reads any 8-bit PNG into RGBA. Throws RenderError.
 Image read_png(const std::string& path);

@@ -43,8 +43,8 @@ struct PngSequenceSink::Pool {
       lk.unlock();
       std::exception_ptr failed;
       try {
-        encode_png_rows(*job.rows, bytes);
-        write_file_or_throw((fs::path(dir) / frame_name(job.index)).string(), bytes);
+        const std::size_t n = encode_png_rows(*job.rows, bytes);
+        write_file_or_throw((fs::path(dir) / frame_name(job.index)).string(), bytes.data(), n);
       } catch (...) {
         failed = std::current_exception();
       }

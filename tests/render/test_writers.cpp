@@ -126,6 +126,27 @@ TEST_SUITE("writers") {
     CHECK(dir.entries() == 1);     // no temporary left beside it
   }
 
+  TEST_CASE("PNG rows: filter byte 0 then R, G, B of every pixel, at every width and height") {
+    std::mt19937 rng(11);
+    for (int w = 1; w <= 13; ++w)
+      for (int h : {1, 2, 5}) {
+        Image img(w, h);
+        for (auto& b : img.rgba) b = static_cast<std::uint8_t>(rng());
+        PngRows rows;
+        rows.data.assign(7, 0xee);  // a reused buffer: its old bytes must not show
+        pack_png_rows(img, rows);
+        std::vector<std::uint8_t> want;  // built pixel by pixel, not by the code under test
+        for (int y = 0; y < h; ++y) {
+          want.push_back(0);
+          for (int x = 0; x < w; ++x)
+            for (int c = 0; c < 3; ++c) want.push_back(img.rgba[(static_cast<std::size_t>(y) * w + x) * 4 + c]);
+        }
+        CHECK(rows.width == w);
+        CHECK(rows.height == h);
+        CHECK_MESSAGE(rows.data == want, "w = " << w << ", h = " << h);
+      }
+  }
+
   TEST_CASE("a PNG that cannot be written leaves no file") {
     TempDir dir("pngfail");
     // Missing directories are created, so block the path with a plain file.
