@@ -115,7 +115,7 @@ struct Canvas::Impl {
   int width = 0, height = 0;
   float font_px = 0;
   OSMesaContext osmesa = nullptr;
-  std::vector<std::uint8_t> buffer;  // width*height*4, OSMesa's colour buffer, top row first
+  ByteBuffer buffer;  // width*height*4, OSMesa's colour buffer, top row first
   ImGuiContext* imgui = nullptr;
   ImFont* body = nullptr;
   ImFont* title = nullptr;

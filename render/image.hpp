@@ -14,13 +14,33 @@ class RenderError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Puts buffers of 2 MB and more on transparent huge pages (madvise): a
+// frame's 3.7 MB then costs 2 first-touch page faults instead of 900, which
+// at ~9 us each on this VM were a fifth of a short render's start-up
+// (docs/performance.md, "Start-up"). Smaller ones come from operator new.
+template <class T>
+struct BigPageAllocator {
+  using value_type = T;
+  BigPageAllocator() = default;
+  template <class U>
+  BigPageAllocator(const BigPageAllocator<U>&) noexcept {}
+  T* allocate(std::size_t n) { return static_cast<T*>(big_page_alloc(n * sizeof(T))); }
+  void deallocate(T* p, std::size_t n) noexcept { big_page_free(p, n * sizeof(T)); }
+  template <class U>
+  bool operator==(const BigPageAllocator<U>&) const noexcept { return true; }
+  static void* big_page_alloc(std::size_t bytes);
+  static void big_page_free(void* p, std::size_t bytes) noexcept;
+};
+// Pixel and file buffers of frames.
+using ByteBuffer = std::vector<std::uint8_t, BigPageAllocator<std::uint8_t>>;
+
 struct Rgba {
   std::uint8_t r = 0, g = 0, b = 0, a = 255;
 };
 
 struct Image {
   int width = 0, height = 0;
-  std::vector<std::uint8_t> rgba;  // width*height*4 bytes, row-major, top row first
+  ByteBuffer rgba;  // width*height*4 bytes, row-major, top row first
 
   Image() = default;
   Image(int w, int h) : width(w), height(h), rgba(static_cast<std::size_t>(w) * h * 4, 0) {}

@@ -89,7 +89,7 @@ void pack_png_rows(const Image& img, PngRows& rows) {
   }
 }
 
-std::size_t encode_png_rows(const PngRows& rows, std::vector<std::uint8_t>& buf) {
+std::size_t encode_png_rows(const PngRows& rows, ByteBuffer& buf) {
   libdeflate_compressor* c = thread_compressor();
   const std::size_t bound = libdeflate_zlib_compress_bound(c, rows.data.size());
   constexpr std::size_t head = 8 + 25 + 8;  // signature, IHDR chunk, IDAT's length and type
@@ -155,7 +155,7 @@ bool read_rows(std::FILE* f, Image& img, std::string& err) {
 void write_png(const std::string& path, const Image& img) {
   if (img.width <= 0 || img.height <= 0) throw RenderError("write_png: empty image");
   thread_local PngRows rows;                    // reused: a frame sequence writes many
-  thread_local std::vector<std::uint8_t> bytes;
+  thread_local ByteBuffer bytes;
   pack_png_rows(img, rows);
   write_file_or_throw(path, bytes.data(), encode_png_rows(rows, bytes));
 }
@@ -163,7 +163,7 @@ void write_png(const std::string& path, const Image& img) {
 std::string encode_png(const Image& img) {
   if (img.width <= 0 || img.height <= 0) throw RenderError("encode_png: empty image");
   PngRows rows;
-  std::vector<std::uint8_t> bytes;
+  ByteBuffer bytes;
   pack_png_rows(img, rows);
   const std::size_t n = encode_png_rows(rows, bytes);
   return std::string(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(n));

@@ -23,12 +23,12 @@ std::string encode_png(const Image& img);
 // file (a temporary renamed; RenderError on failure, nothing left).
 struct PngRows {
   int width = 0, height = 0;
-  std::vector<std::uint8_t> data;
+  ByteBuffer data;
 };
 void pack_png_rows(const Image& img, PngRows& rows);
 // Returns the file's length: its bytes are buf[0, length). buf is grown, never
 // shrunk, so a writer's buffer is not cleared again for every frame.
-std::size_t encode_png_rows(const PngRows& rows, std::vector<std::uint8_t>& buf);
+std::size_t encode_png_rows(const PngRows& rows, ByteBuffer& buf);
 void write_file_or_throw(const std::string& path, const std::uint8_t* bytes, std::size_t n);
 
 // Reads any 8-bit PNG into RGBA. Throws RenderError.

@@ -32,7 +32,7 @@ struct PngSequenceSink::Pool {
   std::exception_ptr error;  // the first worker failure
 
   void work(const std::string& dir) {
-    std::vector<std::uint8_t> bytes;
+    ByteBuffer bytes;
     std::unique_lock lk(mu);
     for (;;) {
       cv.wait(lk, [&] { return !queue.empty() || closing || error; });

@@ -1,6 +1,7 @@
 // PNG and MP4 writers: round trips, decoding back, nothing left on failure.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <random>
@@ -112,6 +113,27 @@ class FailingSink final : public FrameSink {
 }  // namespace
 
 TEST_SUITE("writers") {
+  TEST_CASE("frame buffers: zeroed, huge-page aligned from 2 MB, copied and grown like any vector") {
+    Image a(1280, 720);  // 3.7 MB: the big-page path
+    REQUIRE(a.rgba.size() == 1280u * 720u * 4u);
+    CHECK(std::all_of(a.rgba.begin(), a.rgba.end(), [](std::uint8_t b) { return b == 0; }));
+#if !defined(__SANITIZE_ADDRESS__)
+    CHECK(reinterpret_cast<std::uintptr_t>(a.rgba.data()) % (std::uintptr_t{1} << 21) == 0);
+#endif
+    a.set(1279, 719, {1, 2, 3, 4});
+    Image b = a;  // a copy owns its own pages
+    b.set(0, 0, {9, 9, 9, 9});
+    CHECK(a.at(0, 0).r == 0);
+    CHECK(b.at(1279, 719).b == 3);
+    ByteBuffer small(100, 7);  // below 2 MB: operator new
+    small.resize(3u << 20, 1);  // grown across the threshold, contents kept
+    CHECK(small[99] == 7);
+    CHECK(small.back() == 1);
+    small.resize(10);
+    small.shrink_to_fit();  // and back
+    CHECK(small[9] == 7);
+  }
+
   TEST_CASE("PNG round-trips exactly") {
     TempDir dir("png");
     Image img(37, 21);
@@ -135,7 +157,7 @@ TEST_SUITE("writers") {
         PngRows rows;
         rows.data.assign(7, 0xee);  // a reused buffer: its old bytes must not show
         pack_png_rows(img, rows);
-        std::vector<std::uint8_t> want;  // built pixel by pixel, not by the code under test
+        ByteBuffer want;  // built pixel by pixel, not by the code under test
         for (int y = 0; y < h; ++y) {
           want.push_back(0);
           for (int x = 0; x < w; ++x)
