@@ -4,4 +4,5 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(BENCH_SWSCALE REQUIRED IMPORTED_TARGET libswscale libavutil)  # the conversion it compares against
 add_executable(render_bench ${CMAKE_CURRENT_LIST_DIR}/render_bench.cpp)
 target_link_libraries(render_bench PRIVATE slidelink_render slidelink_core PkgConfig::BENCH_SWSCALE)
-target_compile_definitions(render_bench PRIVATE SLIDELINK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(render_bench PRIVATE SLIDELINK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  SLIDELINK_CLI="$<TARGET_FILE:slidelink>")

@@ -5,6 +5,7 @@
 //   render_bench [CASE.json] [--frames N] [--size WxH] [--preset P] [--bframes N] [--x264-threads N]
 //                [--x264-params K=V:...] [--no-matplotlib] [--render-only] [--e2e-only]
 // LP_NUM_THREADS (llvmpipe's rasteriser threads) is read from the environment.
+#include <algorithm>
 #include <unistd.h>
 
 #include <chrono>
@@ -158,14 +159,33 @@ void dump_frames(const RunRecord& run, const SceneRenderer& scene, int W, int H,
     << "],\"tipy\":[" << tipy << "],\"t\":[" << tt << "],\"tipmm\":[" << tmm << "],\"frames\":[" << frames << "]}";
 }
 
-double run_python(const std::string& script, const std::string& data, const std::string& mode, const std::string& out) {
+// The script's own ms/frame (its loop alone); *whole_ms: the process's wall
+// time, interpreter start-up, imports and reading the frames included.
+double run_python(const std::string& script, const std::string& data, const std::string& mode, const std::string& out,
+                  double* whole_ms) {
   const std::string cmd = std::string(kPython) + " " + script + " " + data + " " + mode + " " + out + " 2>/dev/null";
+  const auto t0 = Clock::now();
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return -1;
   char buf[64] = {};
   const bool got = std::fgets(buf, sizeof buf, p) != nullptr;
   const int rc = pclose(p);
+  *whole_ms = ms(t0, Clock::now());
   return got && rc == 0 ? std::atof(buf) : -1;
+}
+
+// Wall time of `slidelink render CASE ARGS` (the whole process: start-up,
+// simulation, drawing, encoding), the median of `runs`; -1 if it failed.
+double run_cli(const std::string& args, int runs) {
+  const std::string cmd = std::string(SLIDELINK_CLI) + " render " + args + " -q >/dev/null 2>&1";
+  std::vector<double> t;
+  for (int i = 0; i < runs; ++i) {
+    const auto t0 = Clock::now();
+    if (std::system(cmd.c_str()) != 0) return -1;
+    t.push_back(ms(t0, Clock::now()));
+  }
+  std::sort(t.begin(), t.end());
+  return t[t.size() / 2];
 }
 
 }  // namespace
@@ -369,8 +389,10 @@ int main(int argc, char** argv) {
       dump_frames(run, scene, W, H, fps, data);
       fs::create_directories(tmp / "mpl_png");
       const bool have_ffmpeg = std::system("command -v ffmpeg >/dev/null 2>&1") == 0;
-      const double mpl_mp4 = have_ffmpeg ? run_python(script, data, "mp4", (tmp / "mpl.mp4").string()) : -1;
-      const double mpl_png = run_python(script, data, "png", (tmp / "mpl_png").string());
+      double mpl_mp4_whole = -1, mpl_png_whole = -1;
+      const double mpl_mp4 =
+          have_ffmpeg ? run_python(script, data, "mp4", (tmp / "mpl.mp4").string(), &mpl_mp4_whole) : -1;
+      const double mpl_png = run_python(script, data, "png", (tmp / "mpl_png").string(), &mpl_png_whole);
       if (mpl_mp4 > 0)
         std::printf("  %-44s %8.2f ms/frame  -> slidelink is %.1fx faster\n", "matplotlib Agg + FFMpegWriter -> MP4",
                     mpl_mp4, mpl_mp4 / e2e_mp4);
@@ -381,6 +403,24 @@ int main(int argc, char** argv) {
                     mpl_png, mpl_png / e2e_png);
       else
         std::printf("  matplotlib PNG: skipped (script failed)\n");
+      // 7. Whole processes, as a user runs them: `slidelink render` of the
+      // case against the matplotlib script (which reads precomputed frames).
+      if (max_frames < 0 && fs::exists(SLIDELINK_CLI)) {
+        char size[32];
+        std::snprintf(size, sizeof size, "%dx%d", W, H);
+        const std::string common = case_path + " --size " + size + " --fps " + std::to_string(fps) + " ";
+        const double cli_mp4 = run_cli(common + "--preset " + preset + " --bframes " + std::to_string(mp4.bframes) +
+                                           " --mp4 " + (tmp / "cli.mp4").string(), 3);
+        fs::create_directories(tmp / "cli_png");
+        const double cli_png = run_cli(common + "--png-dir " + (tmp / "cli_png").string(), 3);
+        const auto line = [&](const char* what, double cli, double whole, double loop) {
+          if (cli <= 0 || loop <= 0) return;
+          std::printf("  %-44s %8.0f ms (%.2f ms/frame); matplotlib %.0f ms -> %.1fx, its loop alone %.0f ms -> %.1fx\n",
+                      what, cli, cli / N, whole, whole / cli, loop * N, loop * N / cli);
+        };
+        line("WHOLE PROCESS slidelink render -> MP4", cli_mp4, mpl_mp4_whole, mpl_mp4);
+        line("WHOLE PROCESS slidelink render -> PNG", cli_png, mpl_png_whole, mpl_png);
+      }
     }
   }
   std::printf("  targets (issue 19, 1280x720): end to end MP4 <= 6 ms/frame: %s; PNG frames <= 6 ms/frame: %s\n",
