@@ -3,6 +3,7 @@
 // dissipation set by rho_inf (1 = none, 0 = annihilate in one step).
 #include <Eigen/LU>
 #include <cmath>
+#include <cstdio>
 
 #include "core/integrator.hpp"
 
@@ -28,7 +29,16 @@ class GeneralizedAlpha final : public Integrator {
     load(s, q1_.data(), v1_.data());  // the state the first step starts from
     // Equal steps that land exactly on the segment end.
     const double span = t_end - s.t;
-    const long steps = std::max(1L, static_cast<long>(std::ceil(span / m_.solver.dt - 1e-9)));
+    const double n = std::ceil(span / m_.solver.dt - 1e-9);
+    // More steps than the run may take (dt = 1e-308 asks for 1e308): the step
+    // limit, said before the count is cast to an integer (UB beyond long's range).
+    if (!(n <= static_cast<double>(m_.solver.max_steps - stats_.steps))) {
+      char why[160];
+      std::snprintf(why, sizeof why, "step limit reached: solver.dt = %g s needs %.3g steps in this segment, more than "
+                    "solver.max_steps (%ld) allows", m_.solver.dt, n, m_.solver.max_steps);
+      return {false, why};
+    }
+    const long steps = std::max(1L, static_cast<long>(n));
     h_ = span / static_cast<double>(steps);
     jac_age_ = kJacobianAge;  // the mesh status, and with it the sizes, may have changed
     // Restart from the true acceleration of the new segment.

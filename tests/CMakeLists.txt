@@ -45,6 +45,9 @@ if(SLIDELINK_RENDER AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt
   target_link_libraries(pty_run PRIVATE util)
   add_test(NAME progress_tty
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/progress_tty.sh $<TARGET_FILE:slidelink> $<TARGET_FILE:pty_run> ${PROJECT_SOURCE_DIR}/cases)
+  # No leak check here: under ASan, LeakSanitizer's tracer crashed (signal 11)
+  # stopping the pty-run render's threads in 3 of 4 runs; the render path's
+  # leaks are checked by test_render and cli_contract, this test checks its output.
   set_tests_properties(progress_tty PROPERTIES
-    ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/render/lsan.supp:print_suppressions=0")
+    ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/render/lsan.supp:print_suppressions=0")
 endif()

@@ -172,6 +172,18 @@ double failure_time(const std::string& failure) {
 }
 }  // namespace
 
+TEST_CASE("generalized-alpha with a step far below the limit's reach: the step limit at t = 0, before any cast") {
+  // dt = 1e-308 asked for 1e308 steps per segment; the count was cast to long
+  // (undefined beyond its range, found by clang's float-cast-overflow).
+  const Model m = load_case(test::repo_path("cases/fig04_deploy.json"),
+                            {"solver.method=generalized_alpha", "solver.dt=1e-308"});
+  const test::Trace tr = test::run_trace(m);
+  INFO(tr.result.failure);
+  CHECK_FALSE(tr.result.ok);
+  CHECK(tr.result.failure.find("step limit reached: solver.dt = 1e-308 s needs 3e+305 steps") != std::string::npos);
+  CHECK(tr.result.t_end == 0.0);
+}
+
 TEST_CASE("numerical failure: a step-size collapse and the step limit are reported as numerical, with cause and time, and stop the run") {
   // fig04 without the quasi-static rule: right after the first release the
   // transition stiffness EI/eps^3 puts an eigenvalue near 1e6 rad/s on the
