@@ -68,7 +68,7 @@ AnimationStats render_animation(const RunRecord& run, const AnimationOptions& op
   std::exception_ptr writer_error;
   double write_ms = 0.0;
   // The writer opens the sink (an MP4's encoder, libav* if still loading)
-  // while this thread starts the canvas: they overlap (docs/performance.md, "Start-up").
+  // while this thread starts the canvas: they overlap (docs/performance.md, "Second pass", start-up).
   std::thread writer([&] {
     try {
       sink.open(opt.width, opt.height, opt.fps);

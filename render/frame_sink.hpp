@@ -79,8 +79,8 @@ struct Mp4Options {
   int crf = 20;                     // x264 constant rate factor (lower = better)
   int threads = 0;                  // x264 threads, 0 = automatic
   // B-frames, -1: the preset's (superfast: 3). None by default: x264
-  // superfast took 26-29% less time per frame for files 3% larger
-  // (docs/performance.md, "MP4: B-frames").
+  // superfast took 20-30% less time per frame for files 1.6-2.9% larger
+  // (docs/performance.md, "Second pass", B-frames).
   int bframes = 0;
 };
 

@@ -25,7 +25,7 @@ namespace {
 // libav* (about 140 libraries with its codecs' dependencies, 80-90 ms to load)
 // is opened with dlopen when the first MP4 sink is made, on a thread of its
 // own: PNG-only runs never load it, MP4 runs load it while the simulation and
-// the canvas start (docs/performance.md, "Start-up").
+// the canvas start (docs/performance.md, "Second pass", start-up).
 #define SLIDELINK_LIBAV_FUNCTIONS(X)                                                                    \
   X(av_strerror) X(av_log_set_level) X(av_dict_set) X(av_dict_free) X(av_opt_set) X(av_opt_set_int)     \
   X(av_frame_alloc) X(av_frame_free) X(av_frame_get_buffer) X(av_frame_make_writable) X(av_packet_alloc) \
