@@ -84,13 +84,13 @@ class Mp4Sink final : public FrameSink {
                         " must be even in both directions (yuv420p)");
     if (fps <= 0) throw RenderError("MP4: fps must be positive");
     width_ = width, height_ = height;
-    av_ = loading_.get();  // rethrows the loader's RenderError
-    codec_ = av_.avcodec_find_encoder_by_name("libx264");
+    av_ = &loading_.get();  // rethrows the loader's RenderError
+    codec_ = av_->avcodec_find_encoder_by_name("libx264");
     if (!codec_)
       throw RenderError("MP4: the H.264 encoder libx264 is not available in this libavcodec "
                         "(Debian: install libavcodec59 built with libx264)");
-    check(av_.avformat_alloc_output_context2(&fmt_, nullptr, "mp4", tmp_.temp().c_str()), "output context");
-    enc_ = av_.avcodec_alloc_context3(codec_);
+    check(av_->avformat_alloc_output_context2(&fmt_, nullptr, "mp4", tmp_.temp().c_str()), "output context");
+    enc_ = av_->avcodec_alloc_context3(codec_);
     if (!enc_) throw RenderError("MP4: out of memory");
     enc_->width = width;
     enc_->height = height;
@@ -110,27 +110,27 @@ class Mp4Sink final : public FrameSink {
     enc_->color_primaries = AVCOL_PRI_BT709;
     enc_->color_trc = AVCOL_TRC_BT709;
     if (fmt_->oformat->flags & AVFMT_GLOBALHEADER) enc_->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
-    av_.av_opt_set(enc_->priv_data, "preset", opt_.preset.c_str(), 0);
-    av_.av_opt_set_int(enc_->priv_data, "crf", opt_.crf, 0);
-    if (!params_.empty() && av_.av_opt_set(enc_->priv_data, "x264-params", params_.c_str(), 0) < 0)
+    av_->av_opt_set(enc_->priv_data, "preset", opt_.preset.c_str(), 0);
+    av_->av_opt_set_int(enc_->priv_data, "crf", opt_.crf, 0);
+    if (!params_.empty() && av_->av_opt_set(enc_->priv_data, "x264-params", params_.c_str(), 0) < 0)
       throw RenderError("MP4: bad x264 parameters '" + params_ + "'");
-    check(av_.avcodec_open2(enc_, codec_, nullptr), "opening libx264");
+    check(av_->avcodec_open2(enc_, codec_, nullptr), "opening libx264");
 
-    st_ = av_.avformat_new_stream(fmt_, nullptr);
+    st_ = av_->avformat_new_stream(fmt_, nullptr);
     if (!st_) throw RenderError("MP4: cannot add a stream");
     st_->time_base = enc_->time_base;
     st_->avg_frame_rate = enc_->framerate;
-    check(av_.avcodec_parameters_from_context(st_->codecpar, enc_), "stream parameters");
+    check(av_->avcodec_parameters_from_context(st_->codecpar, enc_), "stream parameters");
 
-    check(av_.avio_open(&fmt_->pb, tmp_.temp().c_str(), AVIO_FLAG_WRITE), "creating " + tmp_.final_path());
+    check(av_->avio_open(&fmt_->pb, tmp_.temp().c_str(), AVIO_FLAG_WRITE), "creating " + tmp_.final_path());
     AVDictionary* mux_opts = nullptr;
-    av_.av_dict_set(&mux_opts, "movflags", "+faststart", 0);
-    const int rc = av_.avformat_write_header(fmt_, &mux_opts);
-    av_.av_dict_free(&mux_opts);
+    av_->av_dict_set(&mux_opts, "movflags", "+faststart", 0);
+    const int rc = av_->avformat_write_header(fmt_, &mux_opts);
+    av_->av_dict_free(&mux_opts);
     check(rc, "writing header");
 
-    frame_ = av_.av_frame_alloc();
-    pkt_ = av_.av_packet_alloc();
+    frame_ = av_->av_frame_alloc();
+    pkt_ = av_->av_packet_alloc();
     if (!frame_ || !pkt_) throw RenderError("MP4: out of memory");
     frame_->format = AV_PIX_FMT_YUV420P;
     frame_->width = width;
@@ -139,27 +139,27 @@ class Mp4Sink final : public FrameSink {
     frame_->colorspace = AVCOL_SPC_BT709;
     frame_->color_primaries = AVCOL_PRI_BT709;
     frame_->color_trc = AVCOL_TRC_BT709;
-    check(av_.av_frame_get_buffer(frame_, 0), "frame buffer");
+    check(av_->av_frame_get_buffer(frame_, 0), "frame buffer");
 
   }
 
   void write(const Image& img) override {
     if (!fmt_) throw RenderError("MP4: write before open");
     if (img.width != width_ || img.height != height_) throw RenderError("MP4: frame size changed");
-    check(av_.av_frame_make_writable(frame_), "frame buffer");
+    check(av_->av_frame_make_writable(frame_), "frame buffer");
     rgba_to_yuv420p_bt709(img.rgba.data(), img.width, img.height, frame_->data[0], frame_->linesize[0],
                           frame_->data[1], frame_->linesize[1], frame_->data[2], frame_->linesize[2]);
     frame_->pts = next_pts_++;
-    check(av_.avcodec_send_frame(enc_, frame_), "encoding");
+    check(av_->avcodec_send_frame(enc_, frame_), "encoding");
     drain();
   }
 
   void finish() override {
     if (!fmt_) throw RenderError("MP4: finish before open");
-    check(av_.avcodec_send_frame(enc_, nullptr), "flushing encoder");
+    check(av_->avcodec_send_frame(enc_, nullptr), "flushing encoder");
     drain();
-    check(av_.av_write_trailer(fmt_), "writing trailer");
-    check(av_.avio_closep(&fmt_->pb), "closing " + tmp_.final_path());
+    check(av_->av_write_trailer(fmt_), "writing trailer");
+    check(av_->avio_closep(&fmt_->pb), "closing " + tmp_.final_path());
     release();
     commit_or_throw(tmp_);
   }
@@ -168,31 +168,31 @@ class Mp4Sink final : public FrameSink {
   void check(int rc, const std::string& what) {
     if (rc >= 0) return;
     char buf[AV_ERROR_MAX_STRING_SIZE] = {};
-    av_.av_strerror(rc, buf, sizeof buf);
+    av_->av_strerror(rc, buf, sizeof buf);
     throw RenderError("MP4 " + tmp_.final_path() + ": " + what + ": " + buf);
   }
 
   void drain() {
     for (;;) {
-      const int rc = av_.avcodec_receive_packet(enc_, pkt_);
+      const int rc = av_->avcodec_receive_packet(enc_, pkt_);
       if (rc == AVERROR(EAGAIN) || rc == AVERROR_EOF) return;
       check(rc, "encoding");
       if (pkt_->duration <= 0) pkt_->duration = 1;  // one frame, in the codec's time base
-      av_.av_packet_rescale_ts(pkt_, enc_->time_base, st_->time_base);
+      av_->av_packet_rescale_ts(pkt_, enc_->time_base, st_->time_base);
       pkt_->stream_index = st_->index;
-      const int wr = av_.av_interleaved_write_frame(fmt_, pkt_);  // takes the packet's reference
+      const int wr = av_->av_interleaved_write_frame(fmt_, pkt_);  // takes the packet's reference
       check(wr, "writing packet");
     }
   }
 
   void release() {
-    if (!av_.av_frame_free) return;  // never opened: nothing was allocated
-    av_.av_frame_free(&frame_);
-    av_.av_packet_free(&pkt_);
-    av_.avcodec_free_context(&enc_);
+    if (!av_) return;  // never opened: nothing was allocated
+    av_->av_frame_free(&frame_);
+    av_->av_packet_free(&pkt_);
+    av_->avcodec_free_context(&enc_);
     if (fmt_) {
-      if (fmt_->pb) av_.avio_closep(&fmt_->pb);
-      av_.avformat_free_context(fmt_);
+      if (fmt_->pb) av_->avio_closep(&fmt_->pb);
+      av_->avformat_free_context(fmt_);
       fmt_ = nullptr;
     }
   }
@@ -201,7 +201,7 @@ class Mp4Sink final : public FrameSink {
   Mp4Options opt_;
   std::string params_;  // extra libx264 options
   std::shared_future<Libav> loading_;  // libav*, loaded on a thread (see libav_future)
-  Libav av_;                           // its entry points, set by open()
+  const Libav* av_ = nullptr;          // its entry points, set by open()
   const AVCodec* codec_ = nullptr;
   AVFormatContext* fmt_ = nullptr;
   AVCodecContext* enc_ = nullptr;
