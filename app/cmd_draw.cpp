@@ -59,7 +59,10 @@ void register_render_commands(CLI::App& app, int& exit_code) {
   rc->add_flag("--no-overlay", r->no_overlay, "scene only, no text panel");
   rc->add_flag("--no-trace", r->no_trace, "no tip path");
   rc->add_option("--preset", r->preset, "x264 preset")->capture_default_str();
-  rc->add_option("--crf", r->crf, "x264 quality, 0-51 (lower is better)")->capture_default_str()->check(CLI::Range(0, 51));
+  CLI::Option* qp = rc->add_option("--qp", r->qp, "x264 constant quantizer, 0-51 (lower is better and larger)")
+                        ->capture_default_str()->check(CLI::Range(0, 51));
+  rc->add_option("--crf", r->crf, "x264 constant rate factor, 0-51, in place of --qp (slower: docs/performance.md)")
+      ->check(CLI::Range(0, 51))->excludes(qp);
   rc->add_option("--bframes", r->bframes, "x264 B-frames, -1: the preset's (superfast: 3); 0 is faster (docs/performance.md)")
       ->capture_default_str()->check(CLI::Range(-1, 16));
   rc->add_option("--set", r->sets, "override a scalar key: --set beam.elements=16");

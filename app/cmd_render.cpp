@@ -87,7 +87,9 @@ int cmd_render(const RenderArgs& a) {
   try {
     // Made before the simulation: the MP4 sink loads libav* on a thread meanwhile.
     TeeSink sink;
-    if (!a.mp4.empty()) sink.add(make_mp4_sink(a.mp4, Mp4Options{a.preset, a.crf, 0, a.bframes}));
+    Mp4Options mp4;
+    mp4.preset = a.preset, mp4.crf = a.crf, mp4.qp = a.qp, mp4.bframes = a.bframes;
+    if (!a.mp4.empty()) sink.add(make_mp4_sink(a.mp4, mp4));
     if (!a.png_dir.empty()) sink.add(std::make_unique<PngSequenceSink>(a.png_dir));
     const double frames = std::floor(m.duration * a.fps + 1e-9) + 1;
     Progress sim("render (simulating)", "frames", frames, a.quiet);

@@ -11,7 +11,7 @@ namespace slidelink::app {
 struct RenderArgs {
   std::string case_path, mp4, png_dir, size = "1280x720", preset = "superfast";
   std::vector<std::string> sets;
-  int fps = 30, crf = 20, bframes = 0;
+  int fps = 30, crf = -1, qp = 21, bframes = 0;  // crf -1: constant quantizer qp
   double magnify = 0.0;
   bool no_overlay = false, no_trace = false, quiet = false;
 };

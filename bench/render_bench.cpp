@@ -2,7 +2,7 @@
 // end, and the same frames drawn by matplotlib (Agg + FFMpegWriter / PNG) in
 // the same run, as a ratio.
 //
-//   render_bench [CASE.json] [--frames N] [--size WxH] [--preset P] [--bframes N] [--x264-threads N]
+//   render_bench [CASE.json] [--frames N] [--size WxH] [--preset P] [--bframes N] [--qp N | --crf N] [--x264-threads N]
 //                [--x264-params K=V:...] [--no-matplotlib] [--render-only] [--e2e-only]
 // LP_NUM_THREADS (llvmpipe's rasteriser threads) is read from the environment.
 #include <algorithm>
@@ -205,13 +205,15 @@ int main(int argc, char** argv) {
     else if (a == "--preset" && i + 1 < argc) preset = argv[++i];
     else if (a == "--x264-threads" && i + 1 < argc) mp4.threads = std::atoi(argv[++i]);
     else if (a == "--bframes" && i + 1 < argc) mp4.bframes = std::atoi(argv[++i]);
+    else if (a == "--qp" && i + 1 < argc) mp4.qp = std::atoi(argv[++i]);
+    else if (a == "--crf" && i + 1 < argc) mp4.crf = std::atoi(argv[++i]);
     else if (a == "--x264-params" && i + 1 < argc) x264_params = argv[++i];
     else if (a == "--no-matplotlib") mpl = false;
     else if (a == "--render-only") render_only = true;  // the first stage alone (perf record)
     else if (a == "--e2e-only") e2e_only = true, mpl = false;  // the two pipelines alone (settings compared)
     else if (a[0] != '-') case_path = a;
     else {
-      std::fprintf(stderr, "usage: render_bench [CASE.json] [--frames N] [--size WxH] [--preset P] [--bframes N] [--x264-threads N] "
+      std::fprintf(stderr, "usage: render_bench [CASE.json] [--frames N] [--size WxH] [--preset P] [--bframes N] [--qp N | --crf N] [--x264-threads N] "
                            "[--x264-params K=V:...] [--no-matplotlib] [--render-only] [--e2e-only]\n");
       return 2;
     }
@@ -238,9 +240,9 @@ int main(int argc, char** argv) {
   const long N = static_cast<long>(run.frames.size());
   mp4.preset = preset;
   const char* lp = std::getenv("LP_NUM_THREADS");
-  std::printf("render_bench: %s, %ld frames %dx%d @ %d fps, %d elements; %u cores, LP_NUM_THREADS=%s, x264 threads %d (0: automatic), B-frames %d (-1: the preset's)%s%s\n",
+  std::printf("render_bench: %s, %ld frames %dx%d @ %d fps, %d elements; %u cores, LP_NUM_THREADS=%s, x264 threads %d (0: automatic), B-frames %d (-1: the preset's), %s %d%s%s\n",
               m.name.c_str(), N, W, H, fps, m.beam.elements, std::thread::hardware_concurrency(), lp ? lp : "(unset)",
-              mp4.threads, mp4.bframes, x264_params.empty() ? "" : ", x264-params ", x264_params.c_str());
+              mp4.threads, mp4.bframes, mp4.crf >= 0 ? "crf" : "qp", mp4.crf >= 0 ? mp4.crf : mp4.qp, x264_params.empty() ? "" : ", x264-params ", x264_params.c_str());
   std::printf("  %-44s %8.2f ms total (%.3f ms/frame)\n", "simulate (dense output at frame times)", sim_ms, sim_ms / N);
 
   // 1. Scene + overlay, kept in memory for the later stages.
@@ -409,7 +411,8 @@ int main(int argc, char** argv) {
         char size[32];
         std::snprintf(size, sizeof size, "%dx%d", W, H);
         const std::string common = case_path + " --size " + size + " --fps " + std::to_string(fps) + " ";
-        const double cli_mp4 = run_cli(common + "--preset " + preset + " --bframes " + std::to_string(mp4.bframes) +
+        const std::string rc = mp4.crf >= 0 ? " --crf " + std::to_string(mp4.crf) : " --qp " + std::to_string(mp4.qp);
+        const double cli_mp4 = run_cli(common + "--preset " + preset + " --bframes " + std::to_string(mp4.bframes) + rc +
                                            " --mp4 " + (tmp / "cli.mp4").string(), 3);
         fs::create_directories(tmp / "cli_png");
         const double cli_png = run_cli(common + "--png-dir " + (tmp / "cli_png").string(), 3);

@@ -76,12 +76,17 @@ class TeeSink final : public FrameSink {
 
 struct Mp4Options {
   std::string preset = "superfast";  // x264 speed preset (docs/performance-notes.md)
-  int crf = 20;                     // x264 constant rate factor (lower = better)
+  // Rate control: a constant quantizer unless crf >= 0. At equal size it
+  // measured higher PSNR than crf 20 and, with weighted prediction and
+  // scene-cut detection off, x264 makes no half-size picture at all: 0.6-0.7
+  // of the encoder's time (docs/performance.md, "Third pass").
+  int crf = -1;                     // x264 constant rate factor (lower = better), -1: use qp
   int threads = 0;                  // x264 threads, 0 = automatic
   // B-frames, -1: the preset's (superfast: 3). None by default: x264
   // superfast took 20-30% less time per frame for files 1.6-2.9% larger
   // (docs/performance.md, "Second pass", B-frames).
   int bframes = 0;
+  int qp = 21;                      // x264 constant quantizer of P pictures (I: about qp - 3)
 };
 
 // H.264 (libx264) in MP4 through libavformat: yuv420p, BT.709 limited range

@@ -111,8 +111,13 @@ class Mp4Sink final : public FrameSink {
     enc_->color_trc = AVCOL_TRC_BT709;
     if (fmt_->oformat->flags & AVFMT_GLOBALHEADER) enc_->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
     av_->av_opt_set(enc_->priv_data, "preset", opt_.preset.c_str(), 0);
-    av_->av_opt_set_int(enc_->priv_data, "crf", opt_.crf, 0);
-    if (!params_.empty() && av_->av_opt_set(enc_->priv_data, "x264-params", params_.c_str(), 0) < 0)
+    if (opt_.crf >= 0) av_->av_opt_set_int(enc_->priv_data, "crf", opt_.crf, 0);
+    else av_->av_opt_set_int(enc_->priv_data, "qp", opt_.qp, 0);
+    // No fades or cuts in a render: keyframes every 2 s (gop_size) and no
+    // weighted prediction, so no lowres analysis under a constant quantizer.
+    // The caller's parameters come last and win.
+    const std::string params = "weightp=0:scenecut=0" + (params_.empty() ? "" : ":" + params_);
+    if (av_->av_opt_set(enc_->priv_data, "x264-params", params.c_str(), 0) < 0)
       throw RenderError("MP4: bad x264 parameters '" + params_ + "'");
     check(av_->avcodec_open2(enc_, codec_, nullptr), "opening libx264");
 

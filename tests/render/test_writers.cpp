@@ -5,6 +5,8 @@
 #include <cmath>
 #include <fstream>
 #include <random>
+#include <string_view>
+#include <utility>
 
 extern "C" {
 #include <libavcodec/avcodec.h>
@@ -40,10 +42,13 @@ struct VideoInfo {
   double first_mean_y = 0;  // mean luma of the first decoded frame [0, 255]
   double first_mean_u = 0, first_mean_v = 0;  // mean chroma of the first frame [0, 255]
   long b_frames = 0;        // decoded frames coded as B pictures
+  std::string x264_options; // x264's own record of its settings (its SEI): "cabac=1 ref=1 ..."
+  double psnr_y = 0;        // luma PSNR against ref_y over all frames [dB], when given
 };
 
-// Decodes every frame back through libavformat + libavcodec.
-VideoInfo probe(const std::string& path) {
+// Decodes every frame back through libavformat + libavcodec. ref_y: the
+// source's luma planes (width x height each), one per frame.
+VideoInfo probe(const std::string& path, const std::vector<std::vector<std::uint8_t>>* ref_y = nullptr) {
   VideoInfo v;
   AVFormatContext* fmt = nullptr;
   REQUIRE(avformat_open_input(&fmt, path.c_str(), nullptr, nullptr) == 0);
@@ -61,8 +66,16 @@ VideoInfo probe(const std::string& path) {
   REQUIRE(avcodec_open2(ctx, dec, nullptr) == 0);
   AVPacket* pkt = av_packet_alloc();
   AVFrame* fr = av_frame_alloc();
+  double sq = 0;
+  long samples = 0;
   auto receive = [&] {
     while (avcodec_receive_frame(ctx, fr) == 0) {
+      if (ref_y && v.frames < static_cast<long>(ref_y->size()))
+        for (int y = 0; y < fr->height; ++y)
+          for (int x = 0; x < fr->width; ++x) {
+            const double d = double(fr->data[0][y * fr->linesize[0] + x]) - (*ref_y)[v.frames][y * fr->width + x];
+            sq += d * d, ++samples;
+          }
       if (v.frames == 0) {
         v.width = fr->width, v.height = fr->height;
         v.colorspace = fr->colorspace, v.color_range = fr->color_range;
@@ -81,12 +94,18 @@ VideoInfo probe(const std::string& path) {
     }
   };
   while (av_read_frame(fmt, pkt) >= 0) {
+    if (pkt->stream_index == si && v.x264_options.empty()) {  // the SEI rides in the first packet
+      const std::string_view d(reinterpret_cast<const char*>(pkt->data), pkt->size);
+      const std::size_t at = d.find("options: ");
+      if (at != d.npos) v.x264_options = " " + std::string(d.substr(at + 9, d.find('\0', at) - at - 9)) + " ";
+    }
     if (pkt->stream_index == si) avcodec_send_packet(ctx, pkt);
     av_packet_unref(pkt);
     receive();
   }
   avcodec_send_packet(ctx, nullptr);
   receive();
+  if (samples) v.psnr_y = sq > 0 ? 10 * std::log10(255.0 * 255.0 * samples / sq) : 99;
   av_frame_free(&fr);
   av_packet_free(&pkt);
   avcodec_free_context(&ctx);
@@ -307,6 +326,57 @@ TEST_SUITE("mp4") {
     const VideoInfo preset = encode("preset.mp4", -1);  // superfast: up to 3 B-frames
     CHECK(preset.frames == N);
     CHECK(preset.b_frames > 0);
+  }
+
+  TEST_CASE("rate control: a constant quantizer with no lowres analysis by default, CRF when asked") {
+    // The default is what docs/performance.md ("Third pass") measured: at
+    // equal size, PSNR as good as crf 20, in 0.6-0.7 of x264's time.
+    TempDir dir("mp4rc");
+    const int W = 192, H = 112, N = 24;
+    std::vector<Image> src;
+    std::vector<std::vector<std::uint8_t>> ref_y;
+    for (int k = 0; k < N; ++k) {  // a square and a line moving over a still, ruled ground
+      Image img = flat(W, H, {245, 245, 240, 255});
+      for (int y = 8; y < H; y += 16)
+        for (int x = 0; x < W; ++x) img.set(x, y, {120, 120, 130, 255});
+      for (int y = 40; y < 70; ++y)
+        for (int x = 0; x < 20; ++x) img.set((x + 2 * k) % W, y, {200, 40, 40, 255});
+      for (int x = 0; x < W; ++x) img.set(x, 90 + (x * k / 37) % 12, {20, 60, 180, 255});
+      std::vector<std::uint8_t> y(W * H), u(W * H / 4), v(W * H / 4);
+      rgba_to_yuv420p_bt709(img.rgba.data(), W, H, y.data(), W, u.data(), W / 2, v.data(), W / 2);
+      ref_y.push_back(std::move(y));
+      src.push_back(std::move(img));
+    }
+    auto encode = [&](const std::string& name, const Mp4Options& o) {
+      const std::string path = (dir.path / name).string();
+      auto sink = make_mp4_sink(path, o);
+      sink->open(W, H, 30);
+      for (const Image& img : src) sink->write(img);
+      sink->finish();
+      const VideoInfo v = probe(path, &ref_y);
+      MESSAGE(name << ": " << std::filesystem::file_size(path) << " bytes, luma " << v.psnr_y << " dB");
+      return std::pair{v, std::filesystem::file_size(path)};
+    };
+    const auto [cqp, cqp_bytes] = encode("default.mp4", Mp4Options{});
+    CHECK(cqp.frames == N);
+    for (const std::string opt : {" rc=cqp ", " qp=21 ", " weightp=0 ", " scenecut=0 ", " bframes=0 "}) {
+      INFO("x264 options:", cqp.x264_options);
+      CHECK(cqp.x264_options.find(opt) != std::string::npos);
+    }
+    Mp4Options crf;
+    crf.crf = 20;
+    const auto [cr, crf_bytes] = encode("crf.mp4", crf);
+    CHECK(cr.x264_options.find(" rc=crf ") != std::string::npos);
+    CHECK(cr.x264_options.find(" crf=20.0 ") != std::string::npos);
+    CHECK(cqp.psnr_y > 40);
+    CHECK(cr.psnr_y > 40);
+    CHECK(cqp.psnr_y > cr.psnr_y - 1.0);
+    CHECK(cqp_bytes < 1.3 * crf_bytes);
+    Mp4Options fine;
+    fine.qp = 12;  // finer quantizer: larger and closer
+    const auto [fq, fine_bytes] = encode("qp12.mp4", fine);
+    CHECK(fine_bytes > cqp_bytes);
+    CHECK(fq.psnr_y > cqp.psnr_y + 3);
   }
 
   TEST_CASE("a failed render leaves no file") {
