@@ -1,7 +1,7 @@
 # render: offscreen scene, overlay, PNG/MP4 writers, plots. Depends on core only
 # (core never depends on it). Debian packages: libosmesa6-dev libimgui-dev
-# libstb-dev libavcodec-dev libavformat-dev libswscale-dev libavutil-dev
-# libpng-dev libdeflate-dev fonts-dejavu-core.
+# libstb-dev libx264-dev libpng-dev libdeflate-dev fonts-dejavu-core
+# (libavcodec-dev libavformat-dev libswscale-dev: the tests' and benchmarks').
 find_package(PkgConfig REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PNG REQUIRED)
@@ -9,12 +9,12 @@ find_package(PNG REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 # Debian's libimgui.a (1.86); its imgui.pc pulls libstb for stb_truetype.
 pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
-pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
+pkg_check_modules(X264 REQUIRED IMPORTED_TARGET x264)
 # PNG frames' deflate (png_io.cpp; libpng still reads PNGs).
 pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 
 add_library(slidelink_render STATIC
-  image.cpp canvas.cpp png_io.cpp png_sequence.cpp mp4_sink.cpp yuv.cpp
+  image.cpp canvas.cpp png_io.cpp png_sequence.cpp mp4_sink.cpp mp4_file.cpp yuv.cpp
   run_record.cpp scene.cpp animation.cpp plot.cpp contact_sheet.cpp
   figure_scene.cpp)  # the mechanism pictures of `slidelink figures` (issue 16)
 target_include_directories(slidelink_render PUBLIC ${PROJECT_SOURCE_DIR})
@@ -26,9 +26,9 @@ set_target_properties(slidelink_render PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(slidelink_render
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE PkgConfig::OSMESA PkgConfig::IMGUI PkgConfig::LIBDEFLATE PNG::PNG Threads::Threads ${CMAKE_DL_LIBS})
-# libav*'s headers only: mp4_sink.cpp opens the libraries with dlopen when an
-# MP4 is written, so PNG-only runs never load them (docs/performance.md).
+# x264's header only: mp4_sink.cpp opens libx264 with dlopen when an MP4 is
+# written, so PNG-only runs never load it (docs/performance.md).
 target_include_directories(slidelink_render PRIVATE
-  $<TARGET_PROPERTY:PkgConfig::LIBAV,INTERFACE_INCLUDE_DIRECTORIES>)
+  $<TARGET_PROPERTY:PkgConfig::X264,INTERFACE_INCLUDE_DIRECTORIES>)
 target_compile_options(slidelink_render PRIVATE
-  $<TARGET_PROPERTY:PkgConfig::LIBAV,INTERFACE_COMPILE_OPTIONS>)
+  $<TARGET_PROPERTY:PkgConfig::X264,INTERFACE_COMPILE_OPTIONS>)

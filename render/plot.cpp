@@ -7,6 +7,7 @@
 #include <cstdio>
 
 #include "render/canvas.hpp"
+#include "render/im_colour.hpp"
 
 namespace slidelink::render {
 
@@ -17,7 +18,6 @@ constexpr Rgba kSeries[] = {{31, 119, 180, 255}, {214, 39, 40, 255},  {44, 160, 
                             {255, 127, 14, 255}, {148, 103, 189, 255}, {140, 86, 75, 255},
                             {227, 119, 194, 255}, {23, 190, 207, 255}};
 
-ImU32 col(Rgba c, int a = 255) { return IM_COL32(c.r, c.g, c.b, a); }
 
 double step_for(double span, int target) {
   const double raw = span / std::max(1, target);
@@ -176,9 +176,9 @@ void draw_curves(ImDrawList* dl, const PlotAxes& ax, const std::vector<PlotSerie
       pts.emplace_back(ax.px(s.x[j]), ax.py(s.y[j]));
     }
     if (pts.size() >= 2)
-      dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), col(plot_colour(s, i)), 0, plot_line_width(s, fs));
+      dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), im_col(plot_colour(s, i)), 0, plot_line_width(s, fs));
     if (opt.markers)
-      for (const ImVec2& p : pts) dl->AddCircleFilled(p, std::max(2.5f, 0.22f * fs), col(plot_colour(s, i)));
+      for (const ImVec2& p : pts) dl->AddCircleFilled(p, std::max(2.5f, 0.22f * fs), im_col(plot_colour(s, i)));
   }
   dl->PopClipRect();
 }
@@ -242,7 +242,7 @@ void draw_legend(ImDrawList* dl, PlotAxes& ax, const std::vector<PlotSeries>& se
   dl->AddRect(p0, p2, IM_COL32(160, 160, 160, 255));
   for (std::size_t i = 0; i < series.size(); ++i) {
     const float y = p0.y + pad + row * (static_cast<float>(i) + 0.5f) - 0.1f * fs;
-    dl->AddLine(ImVec2(p0.x + pad, y), ImVec2(p0.x + pad + line, y), col(plot_colour(series[i], i)),
+    dl->AddLine(ImVec2(p0.x + pad, y), ImVec2(p0.x + pad + line, y), im_col(plot_colour(series[i], i)),
                 std::min(plot_line_width(series[i], fs), 0.5f * fs));
     dl->AddText(font, fs, ImVec2(p0.x + 2 * pad + line, y - 0.55f * fs), kInk, series[i].label.c_str());
   }

@@ -6,13 +6,13 @@
 #include <cmath>
 #include <cstdio>
 
+#include "render/im_colour.hpp"
 #include "core/shape.hpp"
 
 namespace slidelink::render {
 
 namespace {
 
-ImU32 col(Rgba c, int alpha = 255) { return IM_COL32(c.r, c.g, c.b, alpha); }
 ImVec2 iv(const Eigen::Vector2d& p) { return ImVec2(static_cast<float>(p.x()), static_cast<float>(p.y())); }
 
 // The 1-2-5 x 10^k nearest to x in ratio (x > 0).
@@ -118,7 +118,7 @@ void SceneRenderer::draw_beam(ImDrawList* dl, const FrameState& f) const {
   const int n_frozen = std::max(0, f.mesh.first_active - 1);
   if (n_frozen > 0) {
     pts = {P(0.0), P(n_frozen * l)};
-    dl->AddPolyline(pts.data(), 2, col(palette::frozen), 0, w);
+    dl->AddPolyline(pts.data(), 2, im_col(palette::frozen), 0, w);
   }
   // Smooth curve: Hermite shape evaluated inside each element.
   const int segs = std::clamp(static_cast<int>(l * scale_ / 5.0), 6, 40);
@@ -133,18 +133,18 @@ void SceneRenderer::draw_beam(ImDrawList* dl, const FrameState& f) const {
     pts.clear();
     pts.push_back(P(s0));  // straight inside the hub
     for (int j = 0; j <= segs; ++j) pts.push_back(P(se + (s1 - se) * j / segs));
-    dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), col(palette::transition_outline), 0, w + 3.0f);
-    dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), col(palette::transition), 0, w);
+    dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), im_col(palette::transition_outline), 0, w + 3.0f);
+    dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), im_col(palette::transition), 0, w);
   }
   for (int i = std::max(first_free_el, 0); i < n; ++i) {
     element_points(i * l, (i + 1) * l, segs);
-    dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), col(i % 2 ? palette::free_b : palette::free_a), 0, w);
+    dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), im_col(i % 2 ? palette::free_b : palette::free_a), 0, w);
   }
   // Nodes as dots.
   const float r = std::max(1.5f, 0.62f * w);
   for (int j = 0; j <= n; ++j) {
     const bool frozen = j < f.mesh.first_active;
-    dl->AddCircleFilled(P(j * l), r, col(frozen ? palette::node_frozen : palette::node_free), 12);
+    dl->AddCircleFilled(P(j * l), r, im_col(frozen ? palette::node_frozen : palette::node_free), 12);
   }
 }
 
@@ -154,14 +154,14 @@ void SceneRenderer::draw_ghost(ImDrawList* dl, std::size_t g) const {
   const FrameState& f = run_.frames.at(g);
   const int alpha = 120;
   if (show_shoulder_)
-    dl->AddLine(iv(to_pixel(Eigen::Vector2d::Zero())), iv(to_pixel(f.kin.o)), col(palette::arm, alpha), 3.2f * beam_w_);
-  dl->AddLine(iv(to_pixel(f.kin.o)), iv(to_pixel(f.kin.o + m.hub.length * f.kin.e1)), col(palette::hub, alpha),
+    dl->AddLine(iv(to_pixel(Eigen::Vector2d::Zero())), iv(to_pixel(f.kin.o)), im_col(palette::arm, alpha), 3.2f * beam_w_);
+  dl->AddLine(iv(to_pixel(f.kin.o)), iv(to_pixel(f.kin.o + m.hub.length * f.kin.e1)), im_col(palette::hub, alpha),
               3.2f * beam_w_);
   const int segs = 8 * m.beam.elements;
   std::vector<ImVec2> pts;
   for (int j = 0; j <= segs; ++j) pts.push_back(iv(beam_pixel(g, m.beam.length * j / segs)));
-  dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), col(palette::free_a, alpha), 0, beam_w_);
-  if (m.beam.end_mass > 0.0) dl->AddCircleFilled(pts.back(), 2.4f * beam_w_, col(palette::end_mass, alpha), 28);
+  dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), im_col(palette::free_a, alpha), 0, beam_w_);
+  if (m.beam.end_mass > 0.0) dl->AddCircleFilled(pts.back(), 2.4f * beam_w_, im_col(palette::end_mass, alpha), 28);
 }
 
 void SceneRenderer::draw(Canvas& canvas, std::size_t k, Image& out) const {
@@ -185,13 +185,13 @@ void SceneRenderer::compose(Canvas& canvas, std::size_t k) const {
   if (opt_.trace && k > 0) {
     std::vector<ImVec2> tr(k + 1);
     for (std::size_t j = 0; j <= k; ++j) tr[j] = ImVec2(tip_px_[j].x(), tip_px_[j].y());
-    dl->AddPolyline(tr.data(), static_cast<int>(tr.size()), col(palette::trace, palette::trace_alpha), 0, std::max(1.0f, 0.35f * w));
+    dl->AddPolyline(tr.data(), static_cast<int>(tr.size()), im_col(palette::trace, palette::trace_alpha), 0, std::max(1.0f, 0.35f * w));
   }
   for (std::size_t g : opt_.ghosts)
     if (g != k) draw_ghost(dl, g);
   const ImVec2 ground = iv(to_pixel(Eigen::Vector2d::Zero()));
   const ImVec2 elbow = iv(to_pixel(f.kin.o));
-  if (show_shoulder_) dl->AddLine(ground, elbow, col(palette::arm), 3.2f * w);
+  if (show_shoulder_) dl->AddLine(ground, elbow, im_col(palette::arm), 3.2f * w);
 
   draw_beam(dl, f);
 
@@ -204,24 +204,24 @@ void SceneRenderer::compose(Canvas& canvas, std::size_t k) const {
     const Eigen::Vector2d nrm(-d.y(), d.x());
     const double h = 1.6 * w;
     const ImVec2 c[4] = {iv(a + h * nrm), iv(b + h * nrm), iv(b - h * nrm), iv(a - h * nrm)};
-    dl->AddQuadFilled(c[0], c[1], c[2], c[3], col(palette::hub, 95));
-    dl->AddPolyline(c, 4, col(palette::hub), ImDrawFlags_Closed, std::max(1.0f, 0.4f * w));
+    dl->AddQuadFilled(c[0], c[1], c[2], c[3], im_col(palette::hub, 95));
+    dl->AddPolyline(c, 4, im_col(palette::hub), ImDrawFlags_Closed, std::max(1.0f, 0.4f * w));
   }
   // Joints: ground (with a hatched base) and elbow.
   if (show_shoulder_ || show_pivot_) {
     const float R = 1.5f * w;
     dl->AddTriangleFilled(ground, ImVec2(ground.x - 2.2f * R, ground.y + 2.6f * R),
-                          ImVec2(ground.x + 2.2f * R, ground.y + 2.6f * R), col(palette::arm, 150));
-    dl->AddCircleFilled(ground, R, col(palette::hub), 20);
-    dl->AddCircleFilled(ground, 0.45f * R, col(palette::background), 12);
+                          ImVec2(ground.x + 2.2f * R, ground.y + 2.6f * R), im_col(palette::arm, 150));
+    dl->AddCircleFilled(ground, R, im_col(palette::hub), 20);
+    dl->AddCircleFilled(ground, 0.45f * R, im_col(palette::background), 12);
   }
   if (show_shoulder_) {
-    dl->AddCircleFilled(elbow, 1.3f * w, col(palette::hub), 20);
-    dl->AddCircleFilled(elbow, 0.5f * w, col(palette::background), 12);
+    dl->AddCircleFilled(elbow, 1.3f * w, im_col(palette::hub), 20);
+    dl->AddCircleFilled(elbow, 0.5f * w, im_col(palette::background), 12);
   }
   if (m.beam.end_mass > 0.0) {
     const Eigen::Vector2f& tp = tip_px_[k];
-    dl->AddCircleFilled(ImVec2(tp.x(), tp.y()), 2.4f * w, col(palette::end_mass), 28);
+    dl->AddCircleFilled(ImVec2(tp.x(), tp.y()), 2.4f * w, im_col(palette::end_mass), 28);
   }
 
   if (opt_.annotate) opt_.annotate(dl, *this, k);
@@ -319,9 +319,9 @@ void SceneRenderer::panel_legend(std::size_t k) const {
     const ImVec2 p = ImGui::GetCursorScreenPos();
     const float h = ImGui::GetTextLineHeight();
     if (dot)
-      wl->AddCircleFilled(ImVec2(p.x + 0.5f * h, p.y + 0.5f * h), 0.3f * h, col(c), 12);
+      wl->AddCircleFilled(ImVec2(p.x + 0.5f * h, p.y + 0.5f * h), 0.3f * h, im_col(c), 12);
     else
-      wl->AddRectFilled(ImVec2(p.x, p.y + 0.3f * h), ImVec2(p.x + h, p.y + 0.7f * h), col(c));
+      wl->AddRectFilled(ImVec2(p.x, p.y + 0.3f * h), ImVec2(p.x + h, p.y + 0.7f * h), im_col(c));
     ImGui::Dummy(ImVec2(h, h));
     ImGui::SameLine();
     ImGui::TextUnformatted(label);
@@ -358,8 +358,8 @@ void SceneRenderer::panel_tip_chart(float fs, std::size_t k) const {
   // The curve, its dot and the range labels drawn over them: every frame.
   std::vector<ImVec2> curve(k + 1);
   for (std::size_t j = 0; j <= k; ++j) curve[j] = px(j);
-  if (k > 0) wl->AddPolyline(curve.data(), static_cast<int>(curve.size()), col(palette::trace), 0, 1.5f);
-  wl->AddCircleFilled(curve.back(), 0.2f * fs, col(palette::transition), 10);
+  if (k > 0) wl->AddPolyline(curve.data(), static_cast<int>(curve.size()), im_col(palette::trace), 0, 1.5f);
+  wl->AddCircleFilled(curve.back(), 0.2f * fs, im_col(palette::transition), 10);
   char lab[32];
   std::snprintf(lab, sizeof lab, "%+.2f", tip_mm_hi_);
   wl->AddText(ImVec2(p0.x + 3, p0.y + 1), IM_COL32(150, 156, 168, 255), lab);

@@ -69,11 +69,11 @@ check "--help maps none of them" '[ $rc = 0 ] && ! grep "calling init" "$tmp/lib
 if "$bin" --help | grep -q contact-sheet; then
   LD_DEBUG=files "$bin" plot "$cases/fig04_deploy.json" --png "$tmp/p.png" 2> "$tmp/libs"; rc=$?
   check "plot opens the render module and writes its PNG" '[ $rc = 0 ] && [ -s "$tmp/p.png" ] && grep "calling init" "$tmp/libs" | grep -q slidelink_draw'
-  # libav* is loaded by the MP4 writer alone (issue 19): PNG frames skip its ~140 libraries.
+  # libx264 is loaded by the MP4 writer alone, and libav* by nothing (issue 19, docs/performance.md "Third pass").
   LD_DEBUG=files "$bin" render "$cases/fig04_deploy.json" --set duration=0.1 --png-dir "$tmp/pngs" -q 2> "$tmp/libs"; rc=$?
   check "render to PNG frames maps OSMesa but none of libav*, x264" '[ $rc = 0 ] && [ -s "$tmp/pngs/frame_000003.png" ] && grep "calling init" "$tmp/libs" | grep -q OSMesa && ! grep "calling init" "$tmp/libs" | grep -qE "avcodec|avformat|x264"'
   LD_DEBUG=files "$bin" render "$cases/fig04_deploy.json" --set duration=0.1 --mp4 "$tmp/m.mp4" -q 2> "$tmp/libs"; rc=$?
-  check "render to MP4 loads libavcodec and libavformat and writes the file" '[ $rc = 0 ] && [ -s "$tmp/m.mp4" ] && grep "calling init" "$tmp/libs" | grep -q avcodec && grep "calling init" "$tmp/libs" | grep -q avformat'
+  check "render to MP4 loads libx264, none of libav*, and writes the file" '[ $rc = 0 ] && [ -s "$tmp/m.mp4" ] && grep "calling init" "$tmp/libs" | grep -q libx264 && ! grep "calling init" "$tmp/libs" | grep -qE "avcodec|avformat|avutil"'
   "$bin" plot "$cases/fig07_deploy_rotate.json" --y torque2 --png "$tmp/t2.png"; rc=$?
   check "plot --y torque2 writes its PNG" '[ $rc = 0 ] && [ -s "$tmp/t2.png" ]'
   "$bin" plot "$cases/fig07_deploy_rotate.json" --y torque9 --png "$tmp/t9.png" 2> "$tmp/err"; rc=$?

@@ -6,7 +6,7 @@ cd "$(dirname "$0")/.."
 
 PACKAGES=(cmake ninja-build g++ libeigen3-dev nlohmann-json3-dev doctest-dev libcli11-dev)
 # Render stack (render/, issue 3).
-PACKAGES+=(libosmesa6-dev libimgui-dev libavcodec-dev libavformat-dev libswscale-dev libavutil-dev
+PACKAGES+=(libosmesa6-dev libimgui-dev libx264-dev libavcodec-dev libavformat-dev libswscale-dev libavutil-dev
            libpng-dev libdeflate-dev libstb-dev fonts-dejavu-core pkg-config)
 PACKAGES+=(libsundials-dev)  # CVODE baselines (sundials/, issue 4); -DSLIDELINK_SUNDIALS=OFF builds without
 PACKAGES+=(libcpp-httplib-dev libturbojpeg0-dev)  # slidelink serve (serve/, issue 15)

@@ -256,6 +256,24 @@ try {
   check(Buffer.compare(csv, fs.readFileSync(path.join(outDir, csvName))) === 0, `the same CSV is in --out (${csvName})`);
   const mp4 = fs.readFileSync(path.join(dl, mp4Name));
   check(mp4.length > 10000 && mp4.subarray(4, 8).toString() === "ftyp", `an MP4 (${mp4.length} bytes)`);
+  {  // playable: Chromium's own demuxer and decoder take it to its end (render/mp4_file.cpp writes the container)
+    const video = await browser.newPage();
+    await video.setContent("<video id=v muted playsinline></video>");
+    const r = await video.evaluate(async b64 => {
+      const v = document.getElementById("v");
+      v.src = URL.createObjectURL(new Blob([Uint8Array.from(atob(b64), c => c.charCodeAt(0))], { type: "video/mp4" }));
+      const ev = await new Promise(res => { v.onloadeddata = () => res("loaded"); v.onerror = () => res("error: " + (v.error && v.error.message));
+                                            setTimeout(() => res("timeout"), 10000); });
+      if (ev !== "loaded") return { ev };
+      v.playbackRate = 8;
+      await v.play();
+      await new Promise(res => { v.onended = res; setTimeout(res, 15000); });
+      return { ev, w: v.videoWidth, h: v.videoHeight, duration: v.duration, ended: v.ended, frames: v.getVideoPlaybackQuality().totalVideoFrames };
+    }, mp4.toString("base64"));
+    await video.close();
+    check(r.ev === "loaded" && r.ended && r.w > 0 && r.h > 0 && r.duration > 0 && r.frames > 1,
+          `Chromium plays the MP4 to its end (${JSON.stringify(r)})`);
+  }
 
   // --- playback fps while reruns of n = 4 run back to back
   const play = await layout("play");

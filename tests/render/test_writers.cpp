@@ -44,6 +44,9 @@ struct VideoInfo {
   long b_frames = 0;        // decoded frames coded as B pictures
   std::string x264_options; // x264's own record of its settings (its SEI): "cabac=1 ref=1 ..."
   double psnr_y = 0;        // luma PSNR against ref_y over all frames [dB], when given
+  double first_shown = -1;  // presentation time of the first decoded frame [s]
+  bool shown_in_order = true;  // presentation times strictly increase, frame to frame
+  std::vector<std::string> boxes;  // the file's top-level boxes, in order
 };
 
 // Decodes every frame back through libavformat + libavcodec. ref_y: the
@@ -68,8 +71,13 @@ VideoInfo probe(const std::string& path, const std::vector<std::vector<std::uint
   AVFrame* fr = av_frame_alloc();
   double sq = 0;
   long samples = 0;
+  std::int64_t last_pts = 0;
   auto receive = [&] {
     while (avcodec_receive_frame(ctx, fr) == 0) {
+      const std::int64_t pts = fr->best_effort_timestamp;
+      if (v.frames == 0) v.first_shown = pts * av_q2d(st->time_base);
+      else if (pts <= last_pts) v.shown_in_order = false;
+      last_pts = pts;
       if (ref_y && v.frames < static_cast<long>(ref_y->size()))
         for (int y = 0; y < fr->height; ++y)
           for (int x = 0; x < fr->width; ++x) {
@@ -106,6 +114,13 @@ VideoInfo probe(const std::string& path, const std::vector<std::vector<std::uint
   avcodec_send_packet(ctx, nullptr);
   receive();
   if (samples) v.psnr_y = sq > 0 ? 10 * std::log10(255.0 * 255.0 * samples / sq) : 99;
+  std::ifstream file(path, std::ios::binary);
+  for (std::uint8_t h[8]; file.read(reinterpret_cast<char*>(h), 8);) {  // 32-bit box sizes are enough here
+    const std::uint32_t n = std::uint32_t(h[0]) << 24 | h[1] << 16 | h[2] << 8 | h[3];
+    v.boxes.emplace_back(reinterpret_cast<const char*>(h + 4), 4);
+    if (n < 8) break;
+    file.seekg(n - 8, std::ios::cur);
+  }
   av_frame_free(&fr);
   av_packet_free(&pkt);
   avcodec_free_context(&ctx);
@@ -295,6 +310,9 @@ TEST_SUITE("mp4") {
     CHECK(v.duration == doctest::Approx(static_cast<double>(N) / fps).epsilon(1e-3));
     CHECK(v.colorspace == AVCOL_SPC_BT709);
     CHECK(v.color_range == AVCOL_RANGE_MPEG);
+    CHECK(v.first_shown == 0);
+    CHECK(v.shown_in_order);
+    CHECK(v.boxes == std::vector<std::string>{"ftyp", "moov", "mdat"});  // faststart: the index first
     // BT.709 limited range: Y = 16 + 219 (0.2126 R + 0.7152 G + 0.0722 B) / 255 = 86.3.
     CHECK(v.first_mean_y == doctest::Approx(86.3).epsilon(0.03));
     // Cb = 128 + 224/255 (B - Y') / 1.8556 = 112.9, Cr = 128 + 224/255 (R - Y') / 1.5748 = 193.9.
@@ -326,6 +344,12 @@ TEST_SUITE("mp4") {
     const VideoInfo preset = encode("preset.mp4", -1);  // superfast: up to 3 B-frames
     CHECK(preset.frames == N);
     CHECK(preset.b_frames > 0);
+    // Decoded out of order, shown in order from t = 0 for N frames (ctts and the edit list).
+    for (const VideoInfo* v : {&none, &preset}) {
+      CHECK(v->first_shown == 0);
+      CHECK(v->shown_in_order);
+      CHECK(v->duration == doctest::Approx(N / 30.0).epsilon(1e-3));
+    }
   }
 
   TEST_CASE("rate control: a constant quantizer with no lowres analysis by default, CRF when asked") {
