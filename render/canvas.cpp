@@ -13,6 +13,8 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <future>
+#include <memory>
 #include <vector>
 
 namespace slidelink::render {
@@ -115,8 +117,13 @@ struct Canvas::Impl {
   int width = 0, height = 0;
   float font_px = 0;
   OSMesaContext osmesa = nullptr;
-  ByteBuffer buffer;  // width*height*4, OSMesa's colour buffer, top row first
+  // OSMesa's own colour buffer, kWindow x kWindow x 4 bytes: frames go to
+  // target_tex, so its window is never drawn and a full-size one only cost
+  // a 3.7 MB allocation and its page faults at 720p (docs/performance.md, "Third pass").
+  static constexpr int kWindow = 16;
+  ByteBuffer buffer;
   ImGuiContext* imgui = nullptr;
+  std::unique_ptr<ImFontAtlas> fonts;  // the context's, which it does not own
   ImFont* body = nullptr;
   ImFont* title = nullptr;
   GLuint program = 0, vao = 0, vbo = 0, ibo = 0, font_tex = 0;
@@ -153,10 +160,13 @@ struct Canvas::Impl {
   bool partial = false;
   std::vector<std::uint64_t> tile_hash, tile_drawn;  // per tile: this frame's, the last drawn
 
-  void make_current() {
-    if (!OSMesaMakeCurrent(osmesa, buffer.data(), GL_UNSIGNED_BYTE, width, height))
+  void make_current_gl() {
+    if (!OSMesaMakeCurrent(osmesa, buffer.data(), GL_UNSIGNED_BYTE, kWindow, kWindow))
       throw RenderError("OSMesaMakeCurrent failed");
     OSMesaPixelStore(OSMESA_Y_UP, 0);  // row 0 of the buffer is the top row
+  }
+  void make_current() {
+    make_current_gl();
     ImGui::SetCurrentContext(imgui);
   }
 
@@ -522,33 +532,33 @@ Canvas::Canvas(int width, int height, float font_px) : impl_(std::make_unique<Im
   I.height = height;
   I.font_px = font_px;
   const std::string font = find_font();
-  I.buffer.assign(static_cast<std::size_t>(width) * height * 4, 0);
+  // The font atlas (stb_truetype, ~12 ms) is built on a thread of its own
+  // while this one starts Mesa (docs/performance.md, "Third pass", start-up).
+  // An atlas is free of ImGui contexts (save the current one's allocation
+  // count, which this thread leaves alone: no ImGui call until atlas.get()).
+  std::future<std::unique_ptr<ImFontAtlas>> atlas = std::async(std::launch::async, [font, font_px] {
+    auto a = std::make_unique<ImFontAtlas>();
+    ImFontConfig cfg;
+    cfg.OversampleH = 2;
+    // Latin-1, Greek (theta), super/subscripts, the minus sign.
+    static const ImWchar ranges[] = {0x0020, 0x00FF, 0x0370, 0x03FF, 0x2070, 0x209F, 0x2212, 0x2212, 0};
+    const bool ok = a->AddFontFromFileTTF(font.c_str(), font_px, &cfg, ranges) &&
+                    a->AddFontFromFileTTF(font.c_str(), font_px * 1.35f, &cfg, ranges);
+    if (!ok) throw RenderError("cannot load font " + font);
+    unsigned char* pixels = nullptr;
+    int w = 0, h = 0;
+    a->GetTexDataAsRGBA32(&pixels, &w, &h);  // builds it
+    return a;
+  });
+  I.buffer.assign(Impl::kWindow * Impl::kWindow * 4, 0);
   const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 0, OSMESA_STENCIL_BITS, 0,
                          OSMESA_PROFILE, OSMESA_CORE_PROFILE, OSMESA_CONTEXT_MAJOR_VERSION, 3,
                          OSMESA_CONTEXT_MINOR_VERSION, 3, 0};
   I.osmesa = OSMesaCreateContextAttribs(attribs, nullptr);
   if (!I.osmesa) throw RenderError("OSMesaCreateContextAttribs failed (need Mesa with GL 3.3 core)");
 
-  I.imgui = ImGui::CreateContext();
   try {
-    I.make_current();
-    ImGuiIO& io = ImGui::GetIO();
-    io.IniFilename = nullptr;  // no imgui.ini next to the user's files
-    io.LogFilename = nullptr;
-    io.BackendRendererName = "slidelink_osmesa";
-    io.BackendFlags |= ImGuiBackendFlags_RendererHasVtxOffset;  // draw lists > 64k vertices
-    io.DisplaySize = ImVec2(static_cast<float>(width), static_cast<float>(height));
-    ImFontConfig cfg;
-    cfg.OversampleH = 2;
-    // Latin-1, Greek (theta), super/subscripts, the minus sign.
-    static const ImWchar ranges[] = {0x0020, 0x00FF, 0x0370, 0x03FF, 0x2070, 0x209F, 0x2212, 0x2212, 0};
-    I.body = io.Fonts->AddFontFromFileTTF(font.c_str(), font_px, &cfg, ranges);
-    I.title = io.Fonts->AddFontFromFileTTF(font.c_str(), font_px * 1.35f, &cfg, ranges);
-    if (!I.body || !I.title) throw RenderError("cannot load font " + font);
-    unsigned char* pixels = nullptr;
-    int tw = 0, th = 0;
-    io.Fonts->GetTexDataAsRGBA32(&pixels, &tw, &th);
-
+    I.make_current_gl();
     I.program = glCreateProgram();
     const GLuint vs = compile_shader(GL_VERTEX_SHADER, kVertexShader);
     const GLuint fs = compile_shader(GL_FRAGMENT_SHADER, kFragmentShader);
@@ -563,6 +573,21 @@ Canvas::Canvas(int width, int height, float font_px) : impl_(std::make_unique<Im
     I.proj_loc = glGetUniformLocation(I.program, "proj");
     glUseProgram(I.program);
     glUniform1i(glGetUniformLocation(I.program, "tex"), 0);
+
+    I.fonts = atlas.get();  // rethrows its RenderError
+    I.imgui = ImGui::CreateContext(I.fonts.get());
+    ImGui::SetCurrentContext(I.imgui);
+    ImGuiIO& io = ImGui::GetIO();
+    io.IniFilename = nullptr;  // no imgui.ini next to the user's files
+    io.LogFilename = nullptr;
+    io.BackendRendererName = "slidelink_osmesa";
+    io.BackendFlags |= ImGuiBackendFlags_RendererHasVtxOffset;  // draw lists > 64k vertices
+    io.DisplaySize = ImVec2(static_cast<float>(width), static_cast<float>(height));
+    I.body = io.Fonts->Fonts[0];
+    I.title = io.Fonts->Fonts[1];
+    unsigned char* pixels = nullptr;
+    int tw = 0, th = 0;
+    io.Fonts->GetTexDataAsRGBA32(&pixels, &tw, &th);  // built on the thread above
 
     glGenTextures(1, &I.font_tex);
     glBindTexture(GL_TEXTURE_2D, I.font_tex);
@@ -590,7 +615,7 @@ Canvas::Canvas(int width, int height, float font_px) : impl_(std::make_unique<Im
     I.make_target();
     if (glGetError() != GL_NO_ERROR) throw RenderError("GL setup failed");
   } catch (...) {
-    ImGui::DestroyContext(I.imgui);
+    if (I.imgui) ImGui::DestroyContext(I.imgui);  // (nullptr would be the current context)
     OSMesaDestroyContext(I.osmesa);
     throw;
   }
@@ -598,7 +623,7 @@ Canvas::Canvas(int width, int height, float font_px) : impl_(std::make_unique<Im
 
 Canvas::~Canvas() {
   Impl& I = *impl_;
-  if (OSMesaMakeCurrent(I.osmesa, I.buffer.data(), GL_UNSIGNED_BYTE, I.width, I.height)) {
+  if (OSMesaMakeCurrent(I.osmesa, I.buffer.data(), GL_UNSIGNED_BYTE, Impl::kWindow, Impl::kWindow)) {
     glDeleteBuffers(1, &I.vbo);
     glDeleteBuffers(1, &I.ibo);
     glDeleteVertexArrays(1, &I.vao);
