@@ -3,7 +3,7 @@
 // the same run, as a ratio.
 //
 //   render_bench [CASE.json] [--frames N] [--size WxH] [--preset P] [--bframes N] [--qp N | --crf N] [--x264-threads N]
-//                [--x264-params K=V:...] [--no-matplotlib] [--render-only] [--e2e-only]
+//                [--x264-params K=V:...] [--no-matplotlib] [--render-only] [--e2e-only] [--x264-sweep "SET;SET"]
 // LP_NUM_THREADS (llvmpipe's rasteriser threads) is read from the environment.
 #include <algorithm>
 #include <unistd.h>
@@ -30,6 +30,7 @@
 extern "C" {
 #include <libavutil/pixfmt.h>
 #include <libswscale/swscale.h>
+#include <x264.h>
 }
 
 using namespace slidelink;
@@ -43,6 +44,62 @@ namespace {
 const char* kPython = "/usr/bin/python3";
 
 double ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
+
+double thread_cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return 1e3 * t.tv_sec + 1e-6 * t.tv_nsec;
+}
+
+// libx264 alone on the frames (yuv420p, one thread, no B-frames): the preset,
+// then `set` ("key=value:..."). CPU time of the encoding thread, size, and
+// x264's own PSNR. Returns false if x264 refuses the settings.
+bool x264_alone(const std::vector<std::uint8_t>& yuv, int W, int H, int fps, long N, const std::string& preset,
+                const std::string& set) {
+  x264_param_t p;
+  if (x264_param_default_preset(&p, preset.c_str(), nullptr) < 0) return false;
+  p.i_width = W, p.i_height = H, p.i_csp = X264_CSP_I420, p.i_threads = 1, p.i_bframe = 0;
+  p.i_fps_num = static_cast<std::uint32_t>(fps), p.i_fps_den = 1, p.b_vfr_input = 0, p.i_keyint_max = 2 * fps;
+  p.b_repeat_headers = 0, p.analyse.b_psnr = 1;
+  p.i_log_level = X264_LOG_INFO;  // PSNR is computed only at this level; the messages are dropped
+  p.pf_log = [](void*, int, const char*, va_list) {};
+  for (std::size_t at = 0; at < set.size();) {
+    const std::size_t end = std::min(set.find(':', at), set.size());
+    const std::string kv = set.substr(at, end - at);
+    const std::size_t eq = kv.find('=');
+    if (x264_param_parse(&p, kv.substr(0, eq).c_str(), eq == kv.npos ? "1" : kv.substr(eq + 1).c_str()) != 0) return false;
+    at = end + 1;
+  }
+  x264_t* h = x264_encoder_open(&p);
+  if (!h) return false;
+  const std::size_t luma = static_cast<std::size_t>(W) * H, frame = luma * 3 / 2;
+  x264_picture_t in, out;
+  x264_picture_init(&in);
+  in.img.i_csp = X264_CSP_I420, in.img.i_plane = 3;
+  in.img.i_stride[0] = W, in.img.i_stride[1] = in.img.i_stride[2] = W / 2;
+  x264_nal_t* nal = nullptr;
+  int nn = 0;
+  long bytes = 0, shown = 0;
+  double psnr = 0;
+  const double c0 = thread_cpu_ms();
+  for (long k = 0; k <= N; ++k) {
+    x264_picture_t* pic = nullptr;
+    if (k < N) {
+      std::uint8_t* y = const_cast<std::uint8_t*>(yuv.data()) + k * frame;
+      in.img.plane[0] = y, in.img.plane[1] = y + luma, in.img.plane[2] = y + luma + luma / 4, in.i_pts = k;
+      pic = &in;
+    }
+    do {
+      const int n = x264_encoder_encode(h, &nal, &nn, pic, &out);
+      if (n > 0) bytes += n, psnr += out.prop.f_psnr_avg, ++shown;
+    } while (!pic && x264_encoder_delayed_frames(h) > 0);
+  }
+  const double cpu = thread_cpu_ms() - c0;
+  x264_encoder_close(h);
+  std::printf("  x264 alone [%s]%*s %6.2f ms/frame CPU  %5.2f KB/frame  %.2f dB\n", set.c_str(),
+              std::max(0, 34 - static_cast<int>(set.size())), "", cpu / N, bytes / 1024.0 / N, shown ? psnr / shown : 0.0);
+  return true;
+}
 
 // CPU time of the whole process (all threads, llvmpipe's and x264's included). [ms]
 double cpu_ms() {
@@ -195,6 +252,7 @@ int main(int argc, char** argv) {
   int W = 1280, H = 720, fps = 30;
   long max_frames = -1;
   bool mpl = true, render_only = false, e2e_only = false;
+  std::string sweep;  // --x264-sweep
   std::string preset = "superfast";
   Mp4Options mp4;
   std::string x264_params;
@@ -211,10 +269,11 @@ int main(int argc, char** argv) {
     else if (a == "--no-matplotlib") mpl = false;
     else if (a == "--render-only") render_only = true;  // the first stage alone (perf record)
     else if (a == "--e2e-only") e2e_only = true, mpl = false;  // the two pipelines alone (settings compared)
+    else if (a == "--x264-sweep" && i + 1 < argc) sweep = argv[++i];  // "SET;SET;...", then stop
     else if (a[0] != '-') case_path = a;
     else {
       std::fprintf(stderr, "usage: render_bench [CASE.json] [--frames N] [--size WxH] [--preset P] [--bframes N] [--qp N | --crf N] [--x264-threads N] "
-                           "[--x264-params K=V:...] [--no-matplotlib] [--render-only] [--e2e-only]\n");
+                           "[--x264-params K=V:...] [--no-matplotlib] [--render-only] [--e2e-only] [--x264-sweep \"K=V:...;K=V:...\"]\n");
       return 2;
     }
   }
@@ -286,6 +345,20 @@ int main(int argc, char** argv) {
               ms(t0, Clock::now()) / N, bare_submit / N, bare_raster / N);
 
   if (render_only) return 0;
+  if (!sweep.empty()) {  // x264's settings compared on these frames (docs/performance.md, "Third pass")
+    std::vector<std::uint8_t> yuv(static_cast<std::size_t>(W) * H * 3 / 2 * N);
+    for (long k = 0; k < N; ++k) {
+      std::uint8_t* y = yuv.data() + static_cast<std::size_t>(W) * H * 3 / 2 * k;
+      rgba_to_yuv420p_bt709(frames[k].rgba.data(), W, H, y, W, y + W * H, W / 2, y + W * H * 5 / 4, W / 2);
+    }
+    for (std::size_t at = 0; at <= sweep.size();) {
+      const std::size_t end = std::min(sweep.find(';', at), sweep.size());
+      const std::string set = sweep.substr(at, end - at);
+      if (!x264_alone(yuv, W, H, fps, N, preset, set)) std::printf("  x264 alone [%s]: refused\n", set.c_str());
+      at = end + 1;
+    }
+    return 0;
+  }
   // 2. RGBA -> yuv420p alone (the conversion inside the MP4 sink).
   {
     std::vector<std::uint8_t> yuv(static_cast<std::size_t>(W) * H * 3 / 2);  // planar Y, U, V

@@ -77,9 +77,9 @@ class TeeSink final : public FrameSink {
 struct Mp4Options {
   std::string preset = "superfast";  // x264 speed preset (docs/performance-notes.md)
   // Rate control: a constant quantizer unless crf >= 0. At equal size it
-  // measured higher PSNR than crf 20 and, with weighted prediction and
-  // scene-cut detection off, x264 makes no half-size picture at all: 0.6-0.7
-  // of the encoder's time (docs/performance.md, "Third pass").
+  // measured higher PSNR than crf 20 and, with weighted prediction,
+  // scene-cut detection and deblocking off, 0.63-0.65 of x264's time: no
+  // half-size picture at all (docs/performance.md, "Third pass").
   int crf = -1;                     // x264 constant rate factor (lower = better), -1: use qp
   int threads = 0;                  // x264 threads, 0 = automatic
   // B-frames, -1: the preset's (superfast: 3). None by default: x264

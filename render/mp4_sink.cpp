@@ -100,9 +100,12 @@ class Mp4Sink final : public FrameSink {
     if (opt_.crf >= 0) p.rc.i_rc_method = X264_RC_CRF, p.rc.f_rf_constant = static_cast<float>(opt_.crf);
     else p.rc.i_rc_method = X264_RC_CQP, p.rc.i_qp_constant = opt_.qp;
     // No fades or cuts in a render: keyframes every 2 s and no weighted
-    // prediction, so no lowres analysis under a constant quantizer.
+    // prediction, so no lowres analysis under a constant quantizer. No
+    // deblocking: sharp lines at qp 21 come out closer without it, for the
+    // same size in 0.9 of the time (docs/performance.md, "Third pass").
     p.analyse.i_weighted_pred = X264_WEIGHTP_NONE;
     p.i_scenecut_threshold = 0;
+    p.b_deblocking_filter = 0;
     for (std::size_t at = 0; at < params_.size();) {  // the caller's "key=value:..." last: they win
       const std::size_t end = std::min(params_.find(':', at), params_.size());
       const std::string kv = params_.substr(at, end - at);

@@ -383,7 +383,7 @@ TEST_SUITE("mp4") {
     };
     const auto [cqp, cqp_bytes] = encode("default.mp4", Mp4Options{});
     CHECK(cqp.frames == N);
-    for (const std::string opt : {" rc=cqp ", " qp=21 ", " weightp=0 ", " scenecut=0 ", " bframes=0 "}) {
+    for (const std::string opt : {" rc=cqp ", " qp=21 ", " weightp=0 ", " scenecut=0 ", " bframes=0 ", " deblock=0:"}) {
       INFO("x264 options:", cqp.x264_options);
       CHECK(cqp.x264_options.find(opt) != std::string::npos);
     }
