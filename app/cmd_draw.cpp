@@ -28,8 +28,8 @@ void* draw_module(const char* cmd) {
   handle = ::dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (!handle)
     std::fprintf(stderr,
-                 "%s: error: the render stack is not available (%s); it needs libosmesa6, libavcodec59, "
-                 "libavformat59, libswscale6 and libpng16-16 (tools/setup.sh installs them)\n",
+                 "%s: error: the render stack is not available (%s); it needs libosmesa6, libpng16-16, "
+                 "libdeflate0 and, for MP4, libx264-164 (tools/setup.sh installs them)\n",
                  cmd, ::dlerror());
   return handle;
 }
