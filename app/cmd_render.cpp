@@ -85,7 +85,7 @@ int cmd_render(const RenderArgs& a) {
   if (!loaded) return code;
   const Model& m = *loaded;
   try {
-    // Made before the simulation: the MP4 sink loads libav* on a thread meanwhile.
+    // Made before the (possibly long) simulation: a missing libx264 fails fast.
     TeeSink sink;
     Mp4Options mp4;
     mp4.preset = a.preset, mp4.crf = a.crf, mp4.qp = a.qp, mp4.bframes = a.bframes;

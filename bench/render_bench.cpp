@@ -45,9 +45,11 @@ const char* kPython = "/usr/bin/python3";
 
 double ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
 
-double thread_cpu_ms() {
+// CPU time of this thread (CLOCK_THREAD_CPUTIME_ID) or of the whole process,
+// all threads, llvmpipe's and x264's included (CLOCK_PROCESS_CPUTIME_ID). [ms]
+double cpu_ms(clockid_t clock = CLOCK_PROCESS_CPUTIME_ID) {
   timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  clock_gettime(clock, &t);
   return 1e3 * t.tv_sec + 1e-6 * t.tv_nsec;
 }
 
@@ -63,13 +65,8 @@ bool x264_alone(const std::vector<std::uint8_t>& yuv, int W, int H, int fps, lon
   p.b_repeat_headers = 0, p.analyse.b_psnr = 1;
   p.i_log_level = X264_LOG_INFO;  // PSNR is computed only at this level; the messages are dropped
   p.pf_log = [](void*, int, const char*, va_list) {};
-  for (std::size_t at = 0; at < set.size();) {
-    const std::size_t end = std::min(set.find(':', at), set.size());
-    const std::string kv = set.substr(at, end - at);
-    const std::size_t eq = kv.find('=');
-    if (x264_param_parse(&p, kv.substr(0, eq).c_str(), eq == kv.npos ? "1" : kv.substr(eq + 1).c_str()) != 0) return false;
-    at = end + 1;
-  }
+  for (const auto& [key, value] : x264_param_pairs(set))
+    if (x264_param_parse(&p, key.c_str(), value.c_str()) != 0) return false;
   x264_t* h = x264_encoder_open(&p);
   if (!h) return false;
   const std::size_t luma = static_cast<std::size_t>(W) * H, frame = luma * 3 / 2;
@@ -81,7 +78,7 @@ bool x264_alone(const std::vector<std::uint8_t>& yuv, int W, int H, int fps, lon
   int nn = 0;
   long bytes = 0, shown = 0;
   double psnr = 0;
-  const double c0 = thread_cpu_ms();
+  const double c0 = cpu_ms(CLOCK_THREAD_CPUTIME_ID);
   for (long k = 0; k <= N; ++k) {
     x264_picture_t* pic = nullptr;
     if (k < N) {
@@ -94,19 +91,13 @@ bool x264_alone(const std::vector<std::uint8_t>& yuv, int W, int H, int fps, lon
       if (n > 0) bytes += n, psnr += out.prop.f_psnr_avg, ++shown;
     } while (!pic && x264_encoder_delayed_frames(h) > 0);
   }
-  const double cpu = thread_cpu_ms() - c0;
+  const double cpu = cpu_ms(CLOCK_THREAD_CPUTIME_ID) - c0;
   x264_encoder_close(h);
   std::printf("  x264 alone [%s]%*s %6.2f ms/frame CPU  %5.2f KB/frame  %.2f dB\n", set.c_str(),
               std::max(0, 34 - static_cast<int>(set.size())), "", cpu / N, bytes / 1024.0 / N, shown ? psnr / shown : 0.0);
   return true;
 }
 
-// CPU time of the whole process (all threads, llvmpipe's and x264's included). [ms]
-double cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return 1e3 * ts.tv_sec + 1e-6 * ts.tv_nsec;
-}
 
 // The matplotlib counterpart: the same frames (beam per element as lines, nodes,
 // hub, tip trace, a text panel and a strip chart), Agg at the same pixel size.

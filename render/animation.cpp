@@ -67,8 +67,8 @@ AnimationStats render_animation(const RunRecord& run, const AnimationOptions& op
   FrameQueue q(3);
   std::exception_ptr writer_error;
   double write_ms = 0.0;
-  // The writer opens the sink (an MP4's encoder, libav* if still loading)
-  // while this thread starts the canvas: they overlap (docs/performance.md, "Second pass", start-up).
+  // The writer opens the sink (an MP4's x264 encoder) while this thread
+  // starts the canvas: they overlap (docs/performance.md, "Second pass", start-up).
   std::thread writer([&] {
     try {
       sink.open(opt.width, opt.height, opt.fps);

@@ -4,6 +4,7 @@
 
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "render/image.hpp"
@@ -81,20 +82,22 @@ struct Mp4Options {
   // scene-cut detection and deblocking off, 0.63-0.65 of x264's time: no
   // half-size picture at all (docs/performance.md, "Third pass").
   int crf = -1;                     // x264 constant rate factor (lower = better), -1: use qp
+  int qp = 21;                      // x264 constant quantizer of P pictures (I: about qp - 3)
   int threads = 0;                  // x264 threads, 0 = automatic
   // B-frames, -1: the preset's (superfast: 3). None by default: x264
   // superfast took 20-30% less time per frame for files 1.6-2.9% larger
   // (docs/performance.md, "Second pass", B-frames).
   int bframes = 0;
-  int qp = 21;                      // x264 constant quantizer of P pictures (I: about qp - 3)
 };
 
-// H.264 (libx264) in MP4 through libavformat: yuv420p, BT.709 limited range
-// tagged to match the RGB->YUV conversion, packet durations set, +faststart.
-// Starts loading libav* (on a thread, once per process); open() throws
-// RenderError when it or libx264 is not available.
+// H.264 from libx264 in an MP4 (render/mp4_file): yuv420p, BT.709 limited
+// range tagged to match the RGB->YUV conversion, moov before mdat. Loads
+// libx264 (once per process, about 1 ms) and throws RenderError here when it
+// is missing, before a long simulation; open() throws on refused settings.
 std::unique_ptr<FrameSink> make_mp4_sink(const std::string& path, const Mp4Options& opt = {});
 // With extra libx264 options, "key=value:key=value" (render_bench's experiments).
 std::unique_ptr<FrameSink> make_mp4_sink(const std::string& path, const Mp4Options& opt, const std::string& x264_params);
+// Such a string as (key, value) pairs in order; a bare key is "key=1".
+std::vector<std::pair<std::string, std::string>> x264_param_pairs(const std::string& params);
 
 }  // namespace slidelink::render

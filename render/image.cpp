@@ -35,7 +35,7 @@ void* BigPageAllocator<T>::big_page_alloc(std::size_t bytes) {
   auto* base = static_cast<unsigned char*>(m);
   const std::size_t lead = (kHuge - reinterpret_cast<std::uintptr_t>(base) % kHuge) % kHuge;
   if (lead) ::munmap(base, lead);
-  if (kHuge - lead) ::munmap(base + lead + size, kHuge - lead);
+  ::munmap(base + lead + size, kHuge - lead);  // lead < kHuge: never empty
   ::madvise(base + lead, size, MADV_HUGEPAGE);  // a hint: without THP the pages are 4 KB
   return base + lead;
 }

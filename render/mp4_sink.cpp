@@ -65,7 +65,7 @@ const X264& x264_or_throw() {
 class Mp4Sink final : public FrameSink {
  public:
   Mp4Sink(const std::string& path, const Mp4Options& opt, std::string params)
-      : tmp_(path, ".mp4"), opt_(opt), params_(std::move(params)) {}
+      : tmp_(path, ".mp4"), opt_(opt), params_(std::move(params)), x264_(&x264_or_throw()) {}
 
   ~Mp4Sink() override {
     if (enc_) x264_->x264_encoder_close(enc_);
@@ -77,7 +77,6 @@ class Mp4Sink final : public FrameSink {
       throw RenderError("MP4: size " + std::to_string(width) + "x" + std::to_string(height) +
                         " must be even in both directions (yuv420p)");
     if (fps <= 0) throw RenderError("MP4: fps must be positive");
-    x264_ = &x264_or_throw();
     x264_param_t p;
     if (x264_->x264_param_default_preset(&p, opt_.preset.c_str(), nullptr) < 0)
       throw RenderError("MP4: unknown x264 preset '" + opt_.preset + "'");
@@ -106,15 +105,9 @@ class Mp4Sink final : public FrameSink {
     p.analyse.i_weighted_pred = X264_WEIGHTP_NONE;
     p.i_scenecut_threshold = 0;
     p.b_deblocking_filter = 0;
-    for (std::size_t at = 0; at < params_.size();) {  // the caller's "key=value:..." last: they win
-      const std::size_t end = std::min(params_.find(':', at), params_.size());
-      const std::string kv = params_.substr(at, end - at);
-      const std::size_t eq = kv.find('=');
-      const std::string key = kv.substr(0, eq), value = eq == kv.npos ? "1" : kv.substr(eq + 1);
+    for (const auto& [key, value] : x264_param_pairs(params_))  // the caller's last: they win
       if (x264_->x264_param_parse(&p, key.c_str(), value.c_str()) != 0)
-        throw RenderError("MP4: bad x264 parameter '" + kv + "'");
-      at = end + 1;
-    }
+        throw RenderError("MP4: bad x264 parameter '" + key + "=" + value + "'");
     enc_ = x264_->x264_encoder_open(&p);
     if (!enc_) throw RenderError("MP4: libx264 refused the settings for " + tmp_.final_path());
 
@@ -188,7 +181,7 @@ class Mp4Sink final : public FrameSink {
   AtomicPath tmp_;  // first member: the temporary is removed after the file is closed
   Mp4Options opt_;
   std::string params_;              // extra libx264 options
-  const X264* x264_ = nullptr;      // its entry points, set by open()
+  const X264* x264_;                // its entry points
   x264_t* enc_ = nullptr;
   std::FILE* out_ = nullptr;        // the temporary file, from open() to finish()
   std::unique_ptr<Mp4File> file_;   // the samples until finish()
@@ -199,6 +192,18 @@ class Mp4Sink final : public FrameSink {
 };
 
 }  // namespace
+
+std::vector<std::pair<std::string, std::string>> x264_param_pairs(const std::string& params) {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (std::size_t at = 0; at < params.size();) {
+    const std::size_t end = std::min(params.find(':', at), params.size());
+    const std::string kv = params.substr(at, end - at);
+    const std::size_t eq = kv.find('=');
+    if (!kv.empty()) out.emplace_back(kv.substr(0, eq), eq == kv.npos ? "1" : kv.substr(eq + 1));
+    at = end + 1;
+  }
+  return out;
+}
 
 std::unique_ptr<FrameSink> make_mp4_sink(const std::string& path, const Mp4Options& opt) {
   return std::make_unique<Mp4Sink>(path, opt, std::string());
