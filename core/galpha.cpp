@@ -100,6 +100,18 @@ class GeneralizedAlpha final : public Integrator {
         vo[i] = h00 * v0_[i] + h10 * h * a0_[i] + h01 * v1_[i] + h11 * h * a_[i];
       }
     });
+    t_out_ = t;
+  }
+
+  bool interpolated_accelerations(Eigen::VectorXd& qdd, Eigen::Vector3d& pdd) override {
+    const double h = h_last_, th = h > 0.0 ? (t_out_ - t0_) / h : 1.0;
+    // d/dt of the velocity's cubic Hermite: the method's own accelerations
+    // at both ends, never K q of the dense state (docs/joint-forces.md).
+    const double d00 = 6 * th * th - 6 * th, d10 = 3 * th * th - 4 * th + 1, d01 = -d00, d11 = 3 * th * th - 2 * th;
+    for (int i = 0; i < N_; ++i)
+      oa_[i] = h > 0.0 ? (d00 * v0_[i] + d01 * v1_[i]) / h + d10 * a0_[i] + d11 * a_[i] : a_[i];
+    unpack_accelerations(t_out_, oa_.data(), qdd, pdd);
+    return true;
   }
 
  private:
@@ -250,6 +262,8 @@ class GeneralizedAlpha final : public Integrator {
   }
 
   BandMatrix S_;              // N x N effective matrix [kg ...]
+  Eigen::VectorXd oa_ = Eigen::VectorXd::Zero(capacity(m_));  // N: dense accelerations [m/s^2 ...]
+  double t_out_ = 0.0;        // the last interpolate()'s time [s]
   Eigen::VectorXd a_;         // N: algorithmic acceleration at the step end [m/s^2 ...]
   Eigen::VectorXd q0_, v0_, a0_;  // N: step start [m, m/s, m/s^2 ...]
   Eigen::VectorXd q1_, v1_;       // N: step end (the state at t_) [m, m/s ...]

@@ -88,6 +88,18 @@ void Integrator::unpack(double t, const double* qi, const double* vi, Eigen::Vec
   dyn_.reconstruct(t, q, qd, p, pd);
 }
 
+void Integrator::unpack_accelerations(double t, const double* ai, Eigen::VectorXd& qdd, Eigen::Vector3d& pdd) const {
+  const int off = dyn_.offset(), Ne = dyn_.elastic_size();
+  qdd.setZero();
+  for (int i = 0; i < Ne; ++i) qdd[off + i] = ai[i];
+  if (off > dyn_.mesh().dof_offset && Ne >= 2)
+    qdd.segment<2>(off - 2) = -dyn_.condensed_X() * Eigen::Vector2d(ai[0], ai[1]);
+  Eigen::Vector3d p = Eigen::Vector3d::Zero(), pd = p;
+  pdd.setZero();
+  for (int k = 0; k < m_.free_joints; ++k) pdd[m_.free_index[k]] = ai[Ne + k];
+  prescribed_joints(m_, t, p, pd, &pdd);
+}
+
 double Integrator::cut_to_segment_end(double t, double h_prop) const {
   double h = std::min(h_prop, t_end_ - t);
   if (t_end_ - (t + h) < 1e-9 * h) h = t_end_ - t;  // land exactly on the segment end

@@ -147,6 +147,15 @@ class Integrator {
   // joints from the dense output, prescribed from their profiles).
   const Eigen::Vector3d& interpolated_p() const { return ip_; }
   const Eigen::Vector3d& interpolated_pd() const { return ipd_; }
+  // The accelerations at the last interpolate()'s time as the method itself
+  // integrates them: full-size elastic qdd (frozen entries zero, a condensed
+  // node -X q_b''), the joints' in pdd (prescribed ones from their profiles).
+  // False when the method keeps none of its own; the caller then evaluates
+  // the equations at the dense state (docs/joint-forces.md).
+  virtual bool interpolated_accelerations(Eigen::VectorXd& qdd, Eigen::Vector3d& pdd) {
+    (void)qdd, (void)pdd;
+    return false;
+  }
 
  protected:
   explicit Integrator(const Model& m)
@@ -185,6 +194,9 @@ class Integrator {
   // the condensed node reconstructed.
   void unpack(double t, const double* qi, const double* vi, Eigen::VectorXd& q, Eigen::VectorXd& qd,
               Eigen::Vector3d& p, Eigen::Vector3d& pd);
+  // Integrated accelerations (N_) at t into full-size qdd and the joints' pdd
+  // (after an unpack at t: the condensed node's map is the one there).
+  void unpack_accelerations(double t, const double* ai, Eigen::VectorXd& qdd, Eigen::Vector3d& pdd) const;
   void record_step(double h) {
     ++stats_.steps;
     stats_.h_min = stats_.steps == 1 ? h : std::min(stats_.h_min, h);

@@ -118,6 +118,14 @@ class RadauIIA final : public Integrator {
     write_output(t, q, qd, [&](double* qo, double* vo) {
       dense_.evaluate(th, h, q0_.data(), v0_.data(), stages_.last(), N_, qo, vo);
     });
+    t_out_ = t;
+  }
+
+  bool interpolated_accelerations(Eigen::VectorXd& qdd, Eigen::Vector3d& pdd) override {
+    const double h = h_last_, th = h > 0.0 ? (t_out_ - t0_) / h : 1.0;
+    dense_.evaluate_acceleration(th, h, q0_.data(), v0_.data(), stages_.last(), N_, oa_.data());
+    unpack_accelerations(t_out_, oa_.data(), qdd, pdd);
+    return true;
   }
 
  private:
@@ -147,6 +155,8 @@ class RadauIIA final : public Integrator {
   Eigen::VectorXd q0_, v0_, a0_;  // N: state and acceleration at t_ [m, m/s, m/s^2 ...]
   Eigen::VectorXd r0_;            // N: f - D v - K q at t_ (= M a) [N ...]
   Eigen::VectorXd q1_, v1_, a1_;  // N: the trial step's end [m, m/s, m/s^2 ...]
+  Eigen::VectorXd oa_ = Eigen::VectorXd::Zero(capacity(m_));  // N: dense accelerations [m/s^2 ...]
+  double t_out_ = 0.0;            // the last interpolate()'s time [s]
   double h_ = 0.0;                // the next step's proposal [s]
   bool newton_failed_ = false;    // the last coupled trial's sweeps did not converge
 };

@@ -65,6 +65,32 @@ class DenseOutput {
     }
   }
 
+  // The accelerations (N) at theta: the polynomial's second derivative, which
+  // interpolates the step's own stage accelerations (a at the start and at
+  // each c_j), so it never differentiates K q of the dense state (issue 29:
+  // between step ends that state's stiff modes are off the slow solution).
+  void evaluate_acceleration(double th, double h, const double* q1, const double* v1, const double* A, int N,
+                             double* a) const {
+    double d2[nd];  // d^2/dtheta^2 of the basis functions
+    for (int m = 0; m < nd; ++m) {
+      double d = 0.0;
+      for (int k = nd - 1; k >= 2; --k) d = d * th + k * (k - 1) * basis_[k][m];
+      d2[m] = d;
+    }
+    const double ih2 = h > 0.0 ? 1.0 / (h * h) : 0.0;
+    for (int i = 0; i < N; ++i) {
+      const double* Ai = &A[S * i];
+      if (h <= 0.0) {
+        a[i] = Ai[S - 1];
+        continue;
+      }
+      double x = (d2[0] * q_start_[i] + d2[3] * q1[i]) * ih2 + (d2[1] * v_start_[i] + d2[4] * v1[i]) / h +
+                 d2[2] * a_start_[i];
+      for (int j = 0; j < S; ++j) x += d2[5 + j] * Ai[j];
+      a[i] = x;
+    }
+  }
+
  private:
   double basis_[nd][nd];  // coefficient of theta^k in the basis function of condition r: [k][r]
   Eigen::VectorXd q_start_, v_start_, a_start_;  // N: the last accepted step's start [m, m/s, m/s^2 ...]

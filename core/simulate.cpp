@@ -155,10 +155,14 @@ RunResult simulate(const Model& m, double interval, const Observer& observe, Int
   Eigen::VectorXd qs = Eigen::VectorXd::Zero(m.dofs), vs = qs;  // sample buffers
   SampleAccelerations acc(m);
   double work = 0.0, p_last = 0.0, t_last = 0.0;  // joint work so far, the last sample's power and time
+  Eigen::VectorXd as = qs;  // the integrator's own accelerations at a sample
+  Eigen::Vector3d pdds = Eigen::Vector3d::Zero();
   auto emit = [&](double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v, const Eigen::Vector3d& p,
-                  const Eigen::Vector3d& pd) {
-    const Eigen::VectorXd& qdd = acc.at(t, q, v, p, pd);
-    const Kinematics k = m.free_joints ? arm_kinematics(m, t, p, pd, acc.pdd()) : arm_kinematics(m, t);
+                  const Eigen::Vector3d& pd, bool own) {
+    const bool use_own = own && integ.interpolated_accelerations(as, pdds);
+    const Eigen::VectorXd& qdd = use_own ? as : acc.at(t, q, v, p, pd);
+    const Eigen::Vector3d& pdd = use_own ? pdds : acc.pdd();
+    const Kinematics k = m.free_joints ? arm_kinematics(m, t, p, pd, pdd) : arm_kinematics(m, t);
     MeshStatus ms = s.mesh;
     update_free_length(m, ms, k.L.q);
     Sample smp{t, &k, &ms, &q, &v};
@@ -168,6 +172,11 @@ RunResult simulate(const Model& m, double interval, const Observer& observe, Int
     smp.exit_curvature = shape_at(m, q, m.beam.length - k.L.q + 1e-9 * m.element_length, k.L.q).curv;
     const InverseDynamics id = inverse_dynamics(m, k, ms, {q, v, qdd});
     smp.joints = id.joints;
+    if (use_own) {  // a free joint exerts its law: the equation the step solved, not its interpolant's residue
+      double* col[3] = {&smp.joints.torque1, &smp.joints.torque2, &smp.joints.slide_force};
+      for (int j = 0; j < 3; ++j)
+        if (m.drives[j].free) *col[j] = m.drives[j].force.at(t, p[j], pd[j]);
+    }
     smp.energy = id.energy;
     const double power = smp.joints.power(k);
     if (t > 0.0) work += 0.5 * (power + p_last) * (t - t_last);
@@ -177,7 +186,7 @@ RunResult simulate(const Model& m, double interval, const Observer& observe, Int
   };
   if (observe) {
     acc.begin_segment(s.mesh);
-    emit(0.0, s.q, s.qd, s.p, s.pd);
+    emit(0.0, s.q, s.qd, s.p, s.pd, false);
   }
   next = 1;
 
@@ -228,7 +237,7 @@ RunResult simulate(const Model& m, double interval, const Observer& observe, Int
         if (ts > t_until * (1.0 + 1e-14) + 1e-14) break;
         if (observe) {
           integ.interpolate(std::min(ts, t_until), qs, vs);
-          emit(ts, qs, vs, integ.interpolated_p(), integ.interpolated_pd());
+          emit(ts, qs, vs, integ.interpolated_p(), integ.interpolated_pd(), true);
         }
         ++next;
       }
