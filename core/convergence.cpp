@@ -98,10 +98,14 @@ TipTrace trace_with(const Model& m, double interval, Run run, const std::functio
   const size_t n = static_cast<size_t>(std::floor(m.duration / interval + 1e-9)) + 1;
   tr.t.reserve(n);
   tr.tip.reserve(n);
+  for (auto& c : tr.joints) c.reserve(n);
   const double t0 = cpu_ms();
   tr.result = run([&](const Sample& s) {
     tr.t.push_back(s.t);
     tr.tip.push_back(s.tip_deflection);
+    tr.joints[0].push_back(s.joints.torque1);
+    tr.joints[1].push_back(s.joints.torque2);
+    tr.joints[2].push_back(s.joints.slide_force);
     if (at) (*at)(s.t);
   });
   tr.cpu_ms = cpu_ms() - t0;
@@ -231,6 +235,10 @@ ErrorEstimate estimate_errors(const Model& m, const StudyProgress& progress) {
     return e;
   }
   e.peak = run.peak();
+  for (int j = 0; j < 3; ++j) {
+    for (double x : run.joints[j]) e.joints[j].peak = std::max(e.joints[j].peak, std::abs(x));
+    if (!(e.joints[j].peak > 0.0)) e.joints[j].peak = 1.0;  // a column of zeros: absolute errors
+  }
   auto extra = [&](const Model& v, const char* what, TipTrace& out) {
     out = ticker.run(v, dt_out);
     e.estimate_cpu_ms += out.cpu_ms;
@@ -254,6 +262,11 @@ ErrorEstimate estimate_errors(const Model& m, const StudyProgress& progress) {
     const double p_use = std::isfinite(p) ? p : 2.0;  // identical traces: nominal order
     e.time_max = richardson_error_coarse(d1.max_abs, p_use);
     e.time_rms = richardson_error_coarse(d1.rms, p_use);
+    for (int j = 0; j < 3; ++j) {  // the forces at the tip's observed order
+      const ErrorMetrics f = error_metrics(run.joints[j], a.joints[j]);
+      e.joints[j].time_max = richardson_error_coarse(f.max_abs, p_use) / e.joints[j].peak;
+      e.joints[j].time_rms = richardson_error_coarse(f.rms, p_use) / e.joints[j].peak;
+    }
     std::snprintf(buf, sizeof buf, "Richardson from dt, dt/2, dt/4 (dt = %g s)", m.solver.dt);
   } else {
     const Model tight =
@@ -264,6 +277,10 @@ ErrorEstimate estimate_errors(const Model& m, const StudyProgress& progress) {
     e.time_order = kNaN;
     e.time_max = d.max_abs;
     e.time_rms = d.rms;
+    for (int j = 0; j < 3; ++j) {
+      const ErrorMetrics f = error_metrics(run.joints[j], a.joints[j]);
+      e.joints[j].time_max = f.max_abs / e.joints[j].peak, e.joints[j].time_rms = f.rms / e.joints[j].peak;
+    }
     std::snprintf(buf, sizeof buf, "against rtol/100, atol/100 (rtol = %g, atol = %g)", m.solver.rtol,
                   m.solver.atol);
   }
@@ -282,6 +299,13 @@ ErrorEstimate estimate_errors(const Model& m, const StudyProgress& progress) {
   e.space_max = richardson_error_coarse(d1.max_abs, p_use);
   const double p_rms = clamp_order(observed_order(d1.rms, d2.rms, 2.0));
   e.space_rms = richardson_error_coarse(d1.rms, std::isfinite(p_rms) ? p_rms : p_use);
+  for (int j = 0; j < 3; ++j) {  // each column at its own observed order (mesh events make it low)
+    const ErrorMetrics f1 = error_metrics(run.joints[j], s2.joints[j]), f2 = error_metrics(s2.joints[j], s4.joints[j]);
+    const double pj = clamp_order(observed_order(f1.rms, f2.rms, 2.0));
+    const double pu = std::isfinite(pj) ? pj : p_use;
+    e.joints[j].space_max = richardson_error_coarse(f1.max_abs, pu) / e.joints[j].peak;
+    e.joints[j].space_rms = richardson_error_coarse(f1.rms, pu) / e.joints[j].peak;
+  }
   return e;
 }
 
@@ -292,7 +316,7 @@ std::string describe(const ErrorEstimate& e) {
     std::snprintf(b, sizeof b, "%.3g", p);
     return std::string(b);
   };
-  char buf[768];
+  char buf[1280];
   if (!e.ok) {
     std::snprintf(buf, sizeof buf, "error estimate failed: %s\n", e.failure.c_str());
     return buf;
@@ -306,7 +330,17 @@ std::string describe(const ErrorEstimate& e) {
                 e.peak, e.time_max, e.time_max / pk, e.time_rms, order(e.time_order).c_str(), e.time_method.c_str(),
                 e.space_max, e.space_max / pk, e.space_rms, order(e.space_order).c_str(), e.run_cpu_ms,
                 e.estimate_cpu_ms, e.run_cpu_ms > 0 ? e.estimate_cpu_ms / e.run_cpu_ms : 0.0);
-  return buf;
+  std::string out = buf;
+  const char* names[3] = {"torque1", "torque2", "slide_force"};
+  const char* units[3] = {"N m", "N m", "N"};
+  out += "  joint forces (of each column's peak: time rms/max, discretisation rms/max):\n";
+  for (int j = 0; j < 3; ++j) {
+    const auto& c = e.joints[j];
+    std::snprintf(buf, sizeof buf, "    %-12s peak %.4g %s: time %.2e / %.2e, discretisation %.2e / %.2e\n", names[j],
+                  c.peak, units[j], c.time_rms, c.time_max, c.space_rms, c.space_max);
+    out += buf;
+  }
+  return out;
 }
 
 }  // namespace slidelink

@@ -58,6 +58,7 @@ std::vector<double> richardson_extrapolate(const std::vector<double>& coarse,
 struct TipTrace {
   std::vector<double> t;    // sample times [s]
   std::vector<double> tip;  // tip deflection [m]
+  std::vector<double> joints[3];  // torque1 [N m], torque2 [N m], slide_force [N] (NaN: not computed)
   RunResult result;
   double cpu_ms = 0.0;      // CPU time of the run (CLOCK_PROCESS_CPUTIME_ID) [ms]
   double peak() const;      // max |tip| [m]
@@ -137,6 +138,14 @@ struct ErrorEstimate {
   std::string time_method;        // how time_* was obtained
   double space_max = 0.0, space_rms = 0.0;  // estimated discretisation error at n [m]
   double space_order = 0.0;       // observed from n, 2n, 4n
+  // The joint forces' errors by the same runs, each relative to its column's
+  // peak: torque1, torque2, slide_force (NaN where a run has no forces).
+  struct Column {
+    double peak = 0.0;                      // max |column| [N m or N]
+    double time_max = 0.0, time_rms = 0.0;  // estimated time-integration error, of peak
+    double space_max = 0.0, space_rms = 0.0;  // estimated discretisation error at n, of peak
+  };
+  Column joints[3];
   double run_cpu_ms = 0.0;        // the run itself [ms]
   double estimate_cpu_ms = 0.0;   // all extra runs [ms]
 };

@@ -335,16 +335,28 @@ void Dynamics::coupled_residual(double t, const double* q, const double* v, cons
 void Dynamics::reconstruct(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd, const Eigen::Vector3d& p,
                            const Eigen::Vector3d& pd) {
   if (!cond_) return;
-  if (m_.coupled) {  // the map at zero free accelerations, as the coupled solve uses it
-    Eigen::Vector3d pp = p, vv = pd, pdd = Eigen::Vector3d::Zero();
-    prescribed_joints(m_, t, pp, vv, &pdd);
-    assemble_kin(arm_kinematics(m_, t, pp, vv, pdd), true);
-  } else {
-    assemble_at(t);
-  }
+  Eigen::Vector3d pp = p, vv = pd, pdd = Eigen::Vector3d::Zero();
+  if (m_.coupled) prescribed_joints(m_, t, pp, vv, &pdd);
+  auto map_at = [&](double tt) {  // assembles at tt: X_, y_ there
+    if (m_.coupled)  // the map at zero free accelerations, as the coupled solve uses it
+      assemble_kin(arm_kinematics(m_, tt, pp + (tt - t) * vv, vv, pdd), true);
+    else
+      assemble_at(tt);
+  };
+  // The map's rates X', y' by a central difference: the node's rate on the
+  // slow manifold. Without them a node leaving the quasi-static limit rang at
+  // its element's frequency, which the joint forces felt (docs/joint-forces.md).
+  constexpr double d = 1e-7;  // [s]
+  map_at(t + d);
+  const Eigen::Matrix2d Xp = X_;
+  const Eigen::Vector2d yp = y_;
+  map_at(t - d);
+  const Eigen::Matrix2d Xd = (Xp - X_) / (2.0 * d);
+  const Eigen::Vector2d yd = (yp - y_) / (2.0 * d);
+  map_at(t);  // last: the assembly at t is what callers see
   const int o = mesh_.dof_offset;
   const Eigen::Vector2d qb(q[o + 2], q[o + 3]), vb(qd[o + 2], qd[o + 3]);
-  const Eigen::Vector2d qo = y_ - X_ * qb, vo = -X_ * vb;  // rate: quasi-static, X' neglected
+  const Eigen::Vector2d qo = y_ - X_ * qb, vo = yd - Xd * qb - X_ * vb;
   q[o] = qo[0], q[o + 1] = qo[1];
   qd[o] = vo[0], qd[o + 1] = vo[1];
 }
