@@ -55,6 +55,7 @@ check "info prints frequencies and crossings" '[ $rc = 0 ] && grep -q frequencie
 
 "$bin" run "$cases/fig04_deploy.json" --csv "$tmp/s.csv" --set formulation=consistent --set beam.discretisation=spectral -q; rc=$?
 check "spectral run writes the same CSV header and rows" '[ $rc = 0 ] && head -n1 "$tmp/s.csv" | grep -q "^t,free_length,tip_deflection" && [ $(($(wc -l < "$tmp/s.csv") - 1)) = 801 ]'
+check "spectral run writes its joint forces (no NaN)" '! grep -qi nan "$tmp/s.csv"'
 "$bin" run "$cases/fig04_deploy.json" --csv "$tmp/bad.csv" --set beam.discretisation=spectral -q 2>"$tmp/err"; rc=$?
 check "spectral with the paper formulation exits 2 naming the key" '[ $rc = 2 ] && grep -q beam.discretisation "$tmp/err" && [ ! -e "$tmp/bad.csv" ]'
 "$bin" converge "$cases/fig04_deploy.json" --reference bogus --csv "$tmp/bad.csv" 2>"$tmp/err" >/dev/null; rc=$?

@@ -8,6 +8,7 @@
 #include <cstdio>
 
 #include "core/spectral/collocation.hpp"
+#include "core/spectral/forces.hpp"
 #include "core/spectral/galerkin.hpp"
 
 namespace slidelink::spectral {
@@ -261,16 +262,27 @@ RunResult simulate(const Model& m, double interval, const Observer& observe) {
   const double T = m.duration;
   const long n_samples = static_cast<long>(std::floor(T / interval + 1e-9)) + 1;
   long next = 0;
-  auto emit = [&](double t, const Eigen::VectorXd& a, const Eigen::VectorXd& ad) {
+  // Inverse dynamics at the samples (core/spectral/forces.hpp): the samples
+  // are step ends, where acc is the last stage's, consistent acceleration.
+  JointForceEvaluator forces(m, B.P);
+  double work = 0.0, p_last = 0.0, t_last = 0.0;  // joint work so far, the last sample's power and time
+  auto emit = [&](double t, const Eigen::VectorXd& a, const Eigen::VectorXd& ad, const Eigen::VectorXd& add) {
     const Kinematics k = arm_kinematics(m, t);
     Sample smp{t, &k, nullptr, nullptr, nullptr};
     smp.tip_deflection = tip_deflection(B, a);
     smp.tip_slope = tip_slope(B, a, k.L.q);
     smp.elastic_energy = elastic_energy(m, B, a, ad, k.L.q, k.L.qd);
     smp.exit_curvature = exit_curvature(B, a, k.L.q);
+    const ForceSample f = forces.at(t, a, ad, add);
+    smp.joints = f.joints;
+    smp.energy = f.energy;
+    const double power = f.joints.torque1 * k.theta1.qd + f.joints.torque2 * k.theta2.qd + f.joints.slide_force * k.L.qd;
+    if (t > 0.0) work += 0.5 * (power + p_last) * (t - t_last);  // trapezoidal, as the FE runs
+    p_last = power, t_last = t;
+    smp.joint_work = work;
     observe(smp);
   };
-  if (observe) emit(0.0, st.a, st.v);
+  if (observe) emit(0.0, st.a, st.v, st.acc);
   next = 1;
   BucklingWatch watch;  // a failure is diagnosed as physics or numerics, as for the FE runs
   watch.update(m, 0.0);
@@ -293,7 +305,7 @@ RunResult simulate(const Model& m, double interval, const Observer& observe) {
       while (next < n_samples) {
         const double ts = std::min(T, next * interval);
         if (ts > st.t * (1.0 + 1e-14) + 1e-14) break;
-        if (observe) emit(ts, st.a, st.v);  // steps land on the sample times
+        if (observe) emit(ts, st.a, st.v, st.acc);  // steps land on the sample times
         ++next;
       }
     }
