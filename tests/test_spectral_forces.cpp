@@ -94,17 +94,6 @@ double peak(const std::vector<double>& x) {
 
 }  // namespace
 
-TEST_CASE("spectral joint forces: phi''' against differences of phi''") {
-  const int P = 12;
-  for (double e : {0.0, 0.2, 0.61, 1.0}) {
-    const double h = 1e-6, lo = std::max(0.0, e - h), hi = std::min(1.0, e + h);
-    const Eigen::VectorXd fd = (spectral::basis_at(P, hi).d2 - spectral::basis_at(P, lo).d2) / (hi - lo);
-    // One-sided at the ends: truncation h * phi'''' / 2 up to ~1e-3 for k = 11.
-    const double tol = (e == 0.0 || e == 1.0) ? 2e-2 : 1e-6;
-    CHECK((fd - spectral::basis_third_derivative(P, e)).cwiseAbs().maxCoeff() < tol * fd.cwiseAbs().maxCoeff());
-  }
-}
-
 TEST_CASE("spectral joint forces, rigid limit: a = 0 against a rigid 2R+P arm, and a run with EI x 1e6") {
   // Gravity, shoulder inertia and mass, hub mass and inertia, end mass, all
   // three joints moving (fig13). Measured: 1.6e-15 of peak at most.

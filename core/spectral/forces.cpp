@@ -46,11 +46,17 @@ struct Vec2J {
   Jet2 x, y;
 };
 
+// The hub frame along one seed: o(theta1) and cos, sin of theta, as jets.
+struct Frame {
+  Jet2 ox, oy, c, s;
+};
+Frame frame(double ls, Jet2 th1, Jet2 th) { return {ls * cos_of(th1), ls * sin_of(th1), cos_of(th), sin_of(th)}; }
+
 // Global position of a point at hub-frame axial position x1 - delta and
 // transverse u: r = o(theta1) + (x1 - delta) e1(theta) + u e2(theta).
-Vec2J position(double ls, Jet2 th1, Jet2 th, Jet2 x1, Jet2 u, Jet2 delta) {
-  const Jet2 c = cos_of(th), s = sin_of(th), ax = x1 - delta;
-  return {ls * cos_of(th1) + ax * c - u * s, ls * sin_of(th1) + ax * s + u * c};
+Vec2J position(const Frame& f, Jet2 x1, Jet2 u, Jet2 delta) {
+  const Jet2 ax = x1 - delta;
+  return {f.ox + ax * f.c - u * f.s, f.oy + ax * f.s + u * f.c};
 }
 
 constexpr int kEps = 5;  // epsilon = -2, -1, 0, 1, 2
@@ -66,49 +72,56 @@ double second_order(const double (&y)[kEps]) {
 
 }  // namespace
 
-Eigen::VectorXd basis_third_derivative(int P, double eta) {
-  // P_k'(x) by P'_{k+1} = P'_{k-1} + (2k + 1) P_k; d/d eta = 2 d/dx.
-  const double x = 2.0 * eta - 1.0;
-  Eigen::VectorXd out(P);
-  double Pm = 1.0, Pk = x;     // P_{k-1}, P_k starting at k = 1
-  double dm = 0.0, dk = 1.0;   // P'_{k-1}, P'_k
-  for (int k = 0; k < P; ++k) {
-    if (k == 0) {
-      out[0] = 0.0;
-      continue;
-    }
-    out[k] = 2.0 * std::sqrt(2.0 * k + 1.0) * dk;
-    const double Pn = ((2 * k + 1) * x * Pk - k * Pm) / (k + 1), dn = dm + (2 * k + 1) * Pk;
-    Pm = Pk, Pk = Pn, dm = dk, dk = dn;
-  }
-  return out;
+namespace {
+// P_0 .. P_{n-1} at x in [-1, 1].
+void legendre_values(double x, int n, Eigen::VectorXd& out) {
+  out.resize(n);
+  out[0] = 1.0;
+  if (n > 1) out[1] = x;
+  for (int j = 1; j + 1 < n; ++j) out[j + 1] = ((2 * j + 1) * x * out[j] - j * out[j - 1]) / (j + 1);
 }
+}  // namespace
 
 JointForceEvaluator::JointForceEvaluator(const Model& m, int P)
-    : m_(m), P_(P), out_(gauss_legendre(P + 3)), in_(gauss_legendre(P + 2)), hub_(gauss_legendre(3)) {
+    : m_(m), P_(P), out_(gauss_legendre(P + 3)), hub_(gauss_legendre(3)) {
   // Exact rules: at fixed time each second-order coefficient is a polynomial
-  // in eta of degree <= 2P + 2 (P + 2 points), the shortening's integrand in
-  // tau of degree 2P (P + 1), the straight part inside the hub of degree 2.
+  // in eta of degree <= 2P + 2 (P + 2 points), the part inside the hub of
+  // degree 2 in s.
   n_o_ = static_cast<int>(out_.x.size());
-  n_i_ = static_cast<int>(in_.x.size());
-  const int rows = n_o_ + 1, inner = n_i_ * rows;
+  const int rows = n_o_ + 1;
   phi_.resize(rows, P), d1_.resize(rows, P), d2_.resize(rows, P);
-  z1_.resize(inner, P), z2_.resize(inner, P), z3_.resize(inner, P);
   for (int g = 0; g < rows; ++g) {
     const double eta = g < n_o_ ? out_.x[static_cast<size_t>(g)] : 1.0;  // the last row: the tip
     const BasisValues b = basis_at(P, eta);
     phi_.row(g) = b.phi.transpose(), d1_.row(g) = b.d1.transpose(), d2_.row(g) = b.d2.transpose();
-    for (int j = 0; j < n_i_; ++j) {
-      const double z = in_.x[static_cast<size_t>(j)] * eta;
-      const BasisValues bz = basis_at(P, z);
-      const int r = g * n_i_ + j;
-      z1_.row(r) = bz.d1.transpose(), z2_.row(r) = bz.d2.transpose();
-      z3_.row(r) = basis_third_derivative(P, z).transpose();
-    }
   }
+  // The shortening's integrand (phi'.a)^2 and its rates are polynomials of
+  // degree 2P in z: sampled at N = 2P + 1 Gauss nodes they are interpolated
+  // exactly, and int_0^eta of the interpolant is a fixed matrix W. Through
+  // the orthonormal p_j = sqrt(2j + 1) P_j(2z - 1): the Lagrange function of
+  // node m is w_m sum_j p_j(z_m) p_j(z) (Gauss' discrete orthogonality), and
+  // int_0^eta p_j = sqrt(2j + 1) / 2 (P_{j+1} - P_{j-1}) / (2j + 1) at 2 eta - 1.
+  const Quadrature zq = gauss_legendre(2 * P + 1);
+  n_z_ = static_cast<int>(zq.x.size());
+  const int N = n_z_;
+  zd1_.resize(N, P);
+  Eigen::MatrixXd Pz(N, N), I(rows, N);
+  Eigen::VectorXd leg;
+  for (int q = 0; q < N; ++q) {
+    zd1_.row(q) = basis_at(P, zq.x[static_cast<size_t>(q)]).d1.transpose();
+    legendre_values(2.0 * zq.x[static_cast<size_t>(q)] - 1.0, N, leg);
+    for (int j = 0; j < N; ++j) Pz(q, j) = std::sqrt(2.0 * j + 1.0) * leg[j] * zq.w[static_cast<size_t>(q)];
+  }
+  for (int g = 0; g < rows; ++g) {
+    const double x = 2.0 * (g < n_o_ ? out_.x[static_cast<size_t>(g)] : 1.0) - 1.0;
+    legendre_values(x, N + 1, leg);
+    for (int j = 0; j < N; ++j)
+      I(g, j) = 0.5 * std::sqrt(2.0 * j + 1.0) * (j == 0 ? x + 1.0 : (leg[j + 1] - leg[j - 1]) / (2 * j + 1));
+  }
+  W_ = I * Pz.transpose();
   A_.resize(P, 3);
   U0_.resize(rows, 3), U1_.resize(rows, 3), U2_.resize(rows, 3);
-  S1_.resize(inner, 3), S2_.resize(inner, 3), S3_.resize(inner, 3);
+  Z_.resize(N, 3), g_.resize(N, 3), G_.resize(rows, 3);
 }
 
 ForceSample JointForceEvaluator::at(double t, const Eigen::VectorXd& a, const Eigen::VectorXd& ad,
@@ -125,7 +138,12 @@ ForceSample JointForceEvaluator::at(const JointValue& theta1, const JointValue& 
   const double gx = m.gravity.x(), gy = m.gravity.y();
   A_.col(0) = a, A_.col(1) = ad, A_.col(2) = add;
   U0_.noalias() = phi_ * A_, U1_.noalias() = d1_ * A_, U2_.noalias() = d2_ * A_;
-  S1_.noalias() = z1_ * A_, S2_.noalias() = z2_ * A_, S3_.noalias() = z3_ * A_;
+  // int_0^eta (phi'.a)^2 and its time rates at fixed eta (through a', a'').
+  Z_.noalias() = zd1_ * A_;
+  g_.col(0) = Z_.col(0).array().square();
+  g_.col(1) = 2.0 * Z_.col(0).cwiseProduct(Z_.col(1));
+  g_.col(2) = 2.0 * (Z_.col(1).array().square() + Z_.col(0).array() * Z_.col(2).array());
+  G_.noalias() = W_ * g_;
 
   // Joint jets along time and along each coordinate (index 0 time, 1 theta1, 2 theta2, 3 L).
   const Jet2 t1{theta1.q, theta1.qd, theta1.qdd}, th{theta1.q + theta2.q, theta1.qd + theta2.qd,
@@ -134,6 +152,8 @@ ForceSample JointForceEvaluator::at(const JointValue& theta1, const JointValue& 
   const Jet2 th1_seed[4] = {t1, {theta1.q, 1.0, 0.0}, constant(theta1.q), constant(theta1.q)};
   const Jet2 th_seed[4] = {th, {th.v, 1.0, 0.0}, {th.v, 1.0, 0.0}, constant(th.v)};
   const Jet2 inv_t = reciprocal(Ljt), inv_L = reciprocal(LL);
+  Frame fr[4];
+  for (int j = 0; j < 4; ++j) fr[j] = frame(ls, th1_seed[j], th_seed[j]);
 
   double Q[kEps][3] = {}, T[kEps] = {}, V[kEps] = {};
   // One point of mass dm: its local jets along time (index 0) and L (index 1)
@@ -141,14 +161,14 @@ ForceSample JointForceEvaluator::at(const JointValue& theta1, const JointValue& 
   auto add_point = [&](double dm, const Jet2 (&x1)[2], const Jet2 (&u)[2], const Jet2 (&de)[2]) {
     for (int e = 0; e < kEps; ++e) {
       const double ep = kEpsilon[e], ep2 = ep * ep;
-      const Vec2J r = position(ls, th1_seed[0], th_seed[0], x1[0], ep * u[0], ep2 * de[0]);
+      const Vec2J r = position(fr[0], x1[0], ep * u[0], ep2 * de[0]);
       const double ax = r.x.dd - gx, ay = r.y.dd - gy;
       for (int j = 1; j <= 3; ++j) {
         // theta partials at fixed x1, u, delta (their values); L's through its own jets.
         const bool alongL = j == 3;
         const Jet2 x = alongL ? x1[1] : constant(x1[0].v), uu = alongL ? ep * u[1] : constant(ep * u[0].v),
                    dd = alongL ? ep2 * de[1] : constant(ep2 * de[0].v);
-        const Vec2J rj = position(ls, th1_seed[j], th_seed[j], x, uu, dd);
+        const Vec2J rj = position(fr[j], x, uu, dd);
         Q[e][j - 1] += dm * (rj.x.d * ax + rj.y.d * ay);
       }
       T[e] += 0.5 * dm * (r.x.d * r.x.d + r.y.d * r.y.d);
@@ -169,16 +189,10 @@ ForceSample JointForceEvaluator::at(const JointValue& theta1, const JointValue& 
     const Jet2 x1[2] = {constant(Lh - c) + Ljt, constant(Lh - c) + LL};
     const FieldPartials fu{U0_(g, 0), U1_(g, 0), U2_(g, 0), U0_(g, 1), U1_(g, 1), U0_(g, 2)};
     const Jet2 u[2] = {along(fu, E[0]), along(frozen(fu), E[1])};
-    // delta = (eta / 2L) int_0^1 (phi'(tau eta) . a)^2 dtau.
-    Jet2 sum[2];
-    for (int j = 0; j < n_i_; ++j) {
-      const int r = g * n_i_ + j;
-      const double tau = in_.x[static_cast<size_t>(j)], w = in_.w[static_cast<size_t>(j)];
-      const FieldPartials fs{S1_(r, 0), S2_(r, 0), S3_(r, 0), S1_(r, 1), S2_(r, 1), S1_(r, 2)};
-      const Jet2 s0 = along(fs, tau * E[0]), s1 = along(frozen(fs), tau * E[1]);
-      sum[0] = sum[0] + w * (s0 * s0), sum[1] = sum[1] + w * (s1 * s1);
-    }
-    const Jet2 de[2] = {0.5 * (E[0] * inv_t * sum[0]), 0.5 * (E[1] * inv_L * sum[1])};
+    // delta = G / 2L, G = int_0^eta (phi'.a)^2 along eta(t): G_eta = (phi'.a)^2 at eta.
+    const double w1 = U1_(g, 0), w2 = U2_(g, 0), w1t = U1_(g, 1);
+    const FieldPartials fG{G_(g, 0), w1 * w1, 2.0 * w1 * w2, G_(g, 1), 2.0 * w1 * w1t, G_(g, 2)};
+    const Jet2 de[2] = {0.5 * (inv_t * along(fG, E[0])), 0.5 * (inv_L * along(frozen(fG), E[1]))};
     add_point(dm, x1, u, de);
   }
   // Inside the hub: straight, s in [0, L_t - L], x1 = L_h + L - L_t + s.

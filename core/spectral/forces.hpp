@@ -41,16 +41,14 @@ class JointForceEvaluator {
  private:
   const Model& m_;
   int P_;
-  Quadrature out_, in_, hub_;       // along eta (free part), tau (shortening), the part inside the hub
-  int n_o_ = 0, n_i_ = 0;           // outer points (+1 for the tip), inner points per outer point
+  Quadrature out_, hub_;            // along eta (the free part), along s (the part inside the hub)
+  int n_o_ = 0, n_z_ = 0;           // outer points (+1 row for the tip), the shortening's nodes
   Eigen::MatrixXd phi_, d1_, d2_;   // (n_o_ + 1) x P: phi, phi', phi'' at the outer points and the tip
-  Eigen::MatrixXd z1_, z2_, z3_;    // n_i_ (n_o_ + 1) x P: phi', phi'', phi''' at z = tau eta
+  Eigen::MatrixXd zd1_;             // n_z_ x P: phi' at the shortening's nodes
+  Eigen::MatrixXd W_;               // (n_o_ + 1) x n_z_: int_0^eta of the interpolant on those nodes
   Eigen::MatrixXd A_;               // P x 3: [a, a', a'']
   Eigen::MatrixXd U0_, U1_, U2_;    // (n_o_ + 1) x 3: phi.A, phi'.A, phi''.A
-  Eigen::MatrixXd S1_, S2_, S3_;    // n_i_ (n_o_ + 1) x 3: the same at the inner points
+  Eigen::MatrixXd Z_, g_, G_;       // n_z_ x 3: phi'.A; (phi'.a)^2 and its rates; (n_o_ + 1) x 3: their integrals
 };
-
-// phi''' of all P functions at eta (phi''_k = sqrt(2k + 1) P_k(2 eta - 1)).
-Eigen::VectorXd basis_third_derivative(int P, double eta);
 
 }  // namespace slidelink::spectral
