@@ -24,14 +24,14 @@ using namespace slidelink;
 namespace {
 
 // A CSV's columns by header name.
-using Columns = std::map<std::string, std::vector<double>>;
-Columns parse_csv(const std::string& text) {
+using CsvColumns = std::map<std::string, std::vector<double>>;
+CsvColumns parse_csv_columns(const std::string& text) {
   std::istringstream in(text);
   std::string line, cell;
   std::getline(in, line);
   std::vector<std::string> names;
   for (std::istringstream h(line); std::getline(h, cell, ',');) names.push_back(cell);
-  Columns c;
+  CsvColumns c;
   while (std::getline(in, line)) {
     std::istringstream r(line);
     for (size_t i = 0; i < names.size() && std::getline(r, cell, ','); ++i) c[names[i]].push_back(std::stod(cell));
@@ -39,41 +39,41 @@ Columns parse_csv(const std::string& text) {
   return c;
 }
 
-Columns run_csv(const Model& m) {
+CsvColumns run_csv_columns(const Model& m) {
   CsvTrace csv(m);
   REQUIRE(simulate(m, m.output_interval, [&](const Sample& s) { csv.add(s); }).ok);
-  return parse_csv(csv.text());
+  return parse_csv_columns(csv.text());
 }
 
-double peak(const std::vector<double>& a) {
+double col_peak(const std::vector<double>& a) {
   double p = 0.0;
   for (double x : a) p = std::max(p, std::abs(x));
   return p;
 }
-double max_gap(const std::vector<double>& a, const std::vector<double>& b) {
+double col_max_gap(const std::vector<double>& a, const std::vector<double>& b) {
   REQUIRE(a.size() == b.size());
   double d = 0.0;
   for (size_t i = 0; i < a.size(); ++i) d = std::max(d, std::abs(a[i] - b[i]));
   return d;
 }
-double rms_gap(const std::vector<double>& a, const std::vector<double>& b) {
+double col_rms_gap(const std::vector<double>& a, const std::vector<double>& b) {
   REQUIRE(a.size() == b.size());
   double s = 0.0;
   for (size_t i = 0; i < a.size(); ++i) s += (a[i] - b[i]) * (a[i] - b[i]);
   return std::sqrt(s / static_cast<double>(a.size()));
 }
 
-const std::vector<std::string> kFig10 = {"formulation=consistent", "duration=5", "output.interval=0.01"};
+const std::vector<std::string> kCsvFig10 = {"formulation=consistent", "duration=5", "output.interval=0.01"};
 
 }  // namespace
 
 TEST_CASE("CSV columns by name: kinematic and geometric columns against the profiles, the arm and the mesh written out") {
   const Model m = load_case(test::repo_path("cases/fig10_config1_forward_endmass.json"), [] {
-    auto s = kFig10;
+    auto s = kCsvFig10;
     s.push_back("beam.elements=16");
     return s;
   }());
-  const Columns c = run_csv(m);
+  const CsvColumns c = run_csv_columns(m);
   REQUIRE(c.at("t").size() == 501);
   // The case's profiles (case-format: cycloidal over 4 s).
   const test::Cycloid th1{0.0, M_PI / 2, 4.0}, th2{0.0, -M_PI / 2, 4.0}, slide{1.8, 1.0, 4.0};
@@ -111,8 +111,8 @@ TEST_CASE("CSV columns by name: kinematic and geometric columns against the prof
 }
 
 TEST_CASE("CSV columns by name: elastic and inverse-dynamics columns against the spectral reference, the joint power integrated here") {
-  const Columns sp = run_csv(load_case(test::repo_path("cases/fig10_config1_forward_endmass.json"), [] {
-    auto s = kFig10;
+  const CsvColumns sp = run_csv_columns(load_case(test::repo_path("cases/fig10_config1_forward_endmass.json"), [] {
+    auto s = kCsvFig10;
     s.push_back("beam.discretisation=spectral");
     s.push_back("solver.rtol=1e-10");
     return s;
@@ -120,14 +120,14 @@ TEST_CASE("CSV columns by name: elastic and inverse-dynamics columns against the
   for (const std::string n : {"4", "32"}) {
     CAPTURE(n);
     const Model m = load_case(test::repo_path("cases/fig10_config1_forward_endmass.json"), [&] {
-      auto s = kFig10;
+      auto s = kCsvFig10;
       s.push_back(std::string("beam.elements=") + n);
       return s;
     }());
-    const Columns c = run_csv(m);
+    const CsvColumns c = run_csv_columns(m);
     // Measured (n = 4 / 32, of each column's peak, max over the run): see the MESSAGE lines.
     for (const char* col : {"tip_deflection", "tip_slope", "elastic_energy", "torque1", "torque2", "slide_force", "energy"}) {
-      const double pk = peak(sp.at(col)), mx = max_gap(c.at(col), sp.at(col)) / pk, rms = rms_gap(c.at(col), sp.at(col)) / pk;
+      const double pk = col_peak(sp.at(col)), mx = col_max_gap(c.at(col), sp.at(col)) / pk, rms = col_rms_gap(c.at(col), sp.at(col)) / pk;
       MESSAGE("n = " << n << " " << std::string(col) << ": FE - spectral rms " << rms << ", max " << mx << " of peak " << pk);
       CHECK(rms < 2e-3);
       CHECK(mx < 2e-2);
