@@ -27,7 +27,7 @@ struct Sample {
   double tip_slope = 0.0;       // [rad]
   double elastic_energy = 0.0;  // 1/2 int rho (Du/Dt)^2 + 1/2 int EI u''^2 (+ end mass) [J]
   double exit_curvature = 0.0;  // u'' at the hub exit [1/m]
-  // Inverse dynamics (core/joint_forces.hpp; FE only, NaN from the spectral reference).
+  // Inverse dynamics (FE: core/joint_forces.hpp; spectral: core/spectral/forces.hpp).
   JointForces joints{NAN, NAN, NAN};  // what the prescribed motion needs of the joints [N m, N m, N]
   double energy = NAN;        // kinetic + potential of the whole system [J]
   double joint_work = NAN;    // work of the three joint forces since t = 0, trapezoidal over the samples [J]

@@ -81,9 +81,10 @@ Model fig13_heavy(Eigen::Vector2d g, const std::vector<std::string>& sets) {
   return test::model_of(j, s);
 }
 // Gravity along the hub axis at t = 0: the straight beam starts in
-// equilibrium. Across it (the case as given would be), a run starts with the
-// whole static deflection missing and rings undamped: with EI x 1e6 that is
-// +-27 N m in the torques, physics rather than error.
+// equilibrium. Across it, a run starts with the whole static deflection
+// missing and the beam's reactions ring undamped by as much as the load
+// itself, whatever EI (measured with (0.7, -9.81) at EI x 1e6: torque1 207 N m
+// off the rigid arm, 0.54 of peak): physics rather than error.
 const Eigen::Vector2d kAxialGravity(-9.81, 0.0);
 
 double peak(const std::vector<double>& x) {
@@ -96,7 +97,7 @@ double peak(const std::vector<double>& x) {
 
 TEST_CASE("spectral joint forces, rigid limit: a = 0 against a rigid 2R+P arm, and a run with EI x 1e6") {
   // Gravity, shoulder inertia and mass, hub mass and inertia, end mass, all
-  // three joints moving (fig13). Measured: 1.6e-15 of peak at most.
+  // three joints moving (fig13). Measured: 7.4e-16 of peak at most.
   const Model m = fig13_heavy({0.7, -9.81}, {"beam.EI=7.5665e8"});
   spectral::JointForceEvaluator ev(m, m.beam.modes);
   const Eigen::VectorXd z = Eigen::VectorXd::Zero(m.beam.modes);

@@ -1,7 +1,7 @@
 #pragma once
 // Running a case with the spectral reference (beam.discretisation "spectral"):
 // the same RunResult and the same samples as the FE model (q, qd and mesh are
-// null; the tip, slope and energy fields carry the answer).
+// null; the tip, slope, energy and joint-force fields carry the answer).
 
 #include "core/simulate.hpp"
 
