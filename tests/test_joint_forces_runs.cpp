@@ -9,6 +9,9 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <utility>
+
+#include "core/load.hpp"
 #include <cmath>
 #include <string>
 #include <vector>
@@ -79,4 +82,105 @@ TEST_CASE("rigid limit along whole runs: EI x 1e6, every implicit integrator, n 
           CHECK(gap[1] < 1e-3);
           if (method != std::string("ga_default")) CHECK(gap[2] < 1e-3);
         }
+}
+
+namespace {
+
+// torque1, torque2, slide_force of a run, per sample.
+struct ForceTrace {
+  std::vector<double> col[3];
+  bool ok = false;
+};
+ForceTrace force_trace(const Model& m) {
+  ForceTrace f;
+  f.ok = simulate(m, m.output_interval, [&](const Sample& s) {
+           f.col[0].push_back(s.joints.torque1);
+           f.col[1].push_back(s.joints.torque2);
+           f.col[2].push_back(s.joints.slide_force);
+         }).ok;
+  return f;
+}
+
+// RMS and max of (a - ref), of ref's peak.
+std::pair<double, double> gap_of_peak(const std::vector<double>& a, const std::vector<double>& ref) {
+  REQUIRE(a.size() == ref.size());
+  double pk = 0.0, mx = 0.0, ss = 0.0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    const double d = a[i] - ref[i];
+    pk = std::max(pk, std::abs(ref[i])), mx = std::max(mx, std::abs(d)), ss += d * d;
+  }
+  return {std::sqrt(ss / static_cast<double>(a.size())) / pk, mx / pk};
+}
+
+// The FE forces against the spectral reference's on one case; returns the worst (rms, max) of the three columns.
+std::pair<double, double> fe_against_spectral(const std::string& file, const std::vector<std::string>& sets,
+                                              const ForceTrace& ref) {
+  std::vector<std::string> s = {"formulation=consistent"};
+  s.insert(s.end(), sets.begin(), sets.end());
+  const ForceTrace fe = force_trace(load_case(test::repo_path(file), s));
+  REQUIRE(fe.ok);
+  std::pair<double, double> worst{0.0, 0.0};
+  for (int j = 0; j < 3; ++j) {
+    const auto g = gap_of_peak(fe.col[j], ref.col[j]);
+    worst.first = std::max(worst.first, g.first), worst.second = std::max(worst.second, g.second);
+  }
+  return worst;
+}
+
+ForceTrace spectral_forces(const std::string& file, const std::string& EI) {
+  const ForceTrace r = force_trace(load_case(test::repo_path(file), {"formulation=consistent", "beam.discretisation=spectral",
+                                                                     EI, "solver.rtol=1e-10", "solver.atol=1e-14"}));
+  REQUIRE(r.ok);
+  return r;
+}
+
+const char* kConfigCases[] = {"cases/fig10_config1_forward.json",       "cases/fig10_config1_forward_endmass.json",
+                              "cases/fig11_config1_reverse.json",       "cases/fig11_config1_reverse_endmass.json",
+                              "cases/fig13_config2_forward.json",       "cases/fig13_config2_forward_endmass.json",
+                              "cases/fig14_config2_reverse.json",       "cases/fig14_config2_reverse_endmass.json"};
+
+}  // namespace
+
+TEST_CASE("FE joint forces agree with the spectral reference's: every paper configuration case, n = 4..64, EI x 1, 8, 100, default solver (2e-3 of peak RMS, 2e-2 max)") {
+  // The spectral reference's inverse dynamics (core/spectral/forces.cpp) shares no code with the FE's.
+  for (const char* file : kConfigCases)
+    for (const double scale : {1.0, 8.0, 100.0}) {
+      const std::string EI = "beam.EI=" + std::to_string(756.65 * scale);
+      const ForceTrace ref = spectral_forces(file, EI);
+      for (const int n : {4, 8, 16, 32, 64}) {
+        const auto g = fe_against_spectral(file, {EI, "beam.elements=" + std::to_string(n)}, ref);
+        MESSAGE(std::string(file) << " EI x" << scale << " n = " << n << ": worst column rms " << g.first << ", max " << g.second);
+        // fig14 at n = 4 (two elements free at the end) is the one miss: the coarse mesh's frequency
+        // error in the free vibration after the motion, the same error as its tip deflection's
+        // (1.75e-3 of peak RMS against the spectral reference); measured 5.6e-3 / 2.1e-2 (docs/joint-forces.md).
+        const bool coarse = n == 4 && std::string(file).find("fig14") != std::string::npos;
+        CHECK(g.first < (coarse ? 7e-3 : 2e-3));
+        CHECK(g.second < (coarse ? 2.5e-2 : 2e-2));
+      }
+    }
+}
+
+TEST_CASE("FE joint forces agree with the spectral reference's for every core integrator: fig13 with end mass and fig10, EI x 1 and 8") {
+  // dopri5 steps the transition element's stiffness explicitly: n = 4 only (2 s a run).
+  struct Method {
+    const char* sets[2];
+    std::vector<int> n;
+  };
+  const Method methods[] = {{{"solver.method=radau5", "solver.rtol=1e-6"}, {4, 16, 64}},
+                            {{"solver.method=generalized_alpha", "solver.dt=0.001"}, {4, 16, 64}},
+                            {{"solver.method=dopri5", "solver.rtol=1e-6"}, {4}}};
+  for (const char* file : {"cases/fig13_config2_forward_endmass.json", "cases/fig10_config1_forward.json"})
+    for (const double scale : {1.0, 8.0}) {
+      const std::string EI = "beam.EI=" + std::to_string(756.65 * scale);
+      const ForceTrace ref = spectral_forces(file, EI);
+      for (const Method& mt : methods)
+        for (const int n : mt.n) {
+          if (scale > 1.0 && mt.sets[0] == std::string("solver.method=dopri5")) continue;  // stiffer still
+          const auto g = fe_against_spectral(file, {EI, "beam.elements=" + std::to_string(n), mt.sets[0], mt.sets[1]}, ref);
+          MESSAGE(std::string(file) << " EI x" << scale << " " << std::string(mt.sets[0]) << " n = " << n << ": worst column rms " << g.first
+                                    << ", max " << g.second);
+          CHECK(g.first < 2e-3);
+          CHECK(g.second < 2e-2);
+        }
+    }
 }
