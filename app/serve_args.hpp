@@ -16,6 +16,9 @@ struct ServeArgs {
   std::string frames = "jpeg";  // jpeg | png
   int quality = 85;             // JPEG
   std::string deltas = "on";    // on | off: changed tiles between frames (docs/serve.md)
+  double request_timeout = 10;  // [s] for a request's headers and body to arrive
+  int max_client_connections = 32;  // open at once from one client address (all of loopback is one)
+  double max_run_mb = 64;       // what one run may hold for playback, its CSV and recording [MB]
 };
 
 }  // namespace slidelink::app

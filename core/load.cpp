@@ -5,6 +5,8 @@
 #include <cassert>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -492,13 +494,74 @@ std::string setting(const std::string& key, double value) {
   return key + "=" + buf;
 }
 
+namespace {
+
+// Where the first number beyond a double is in JSON `text` (already parsed up
+// to it): its key path (beam.EI, axes[0]) and line and column, for the
+// message nlohmann's out_of_range lacks. Empty when there is none.
+std::string overflow_at(const std::string& text) {
+  struct Level {
+    bool object;
+    std::string key;
+    long index = 0;
+  };
+  std::vector<Level> stack;
+  std::string last_string;
+  bool expect_key = false;
+  long line = 1, col = 1;
+  auto where = [&] {
+    std::string p;
+    for (const Level& l : stack) p = l.object ? join(p, l.key) : p + "[" + std::to_string(l.index) + "]";
+    return p;
+  };
+  for (std::size_t i = 0; i < text.size(); ++i, ++col) {
+    const char c = text[i];
+    if (c == '\n') { ++line, col = 0; continue; }
+    if (c == '"') {  // a string: a key when one is expected
+      std::string str;
+      for (++i, ++col; i < text.size() && text[i] != '"'; ++i, ++col) {
+        if (text[i] == '\\') ++i, ++col;
+        str += text[i];
+      }
+      if (expect_key && !stack.empty()) stack.back().key = str, expect_key = false;
+      last_string = str;
+    } else if (c == '{' || c == '[') {
+      stack.push_back(Level{c == '{', "", 0});
+      expect_key = c == '{';
+    } else if (c == '}' || c == ']') {
+      if (!stack.empty()) stack.pop_back();
+    } else if (c == ',') {
+      if (!stack.empty()) stack.back().object ? void(expect_key = true) : void(++stack.back().index);
+    } else if (c == '-' || (c >= '0' && c <= '9')) {
+      std::size_t e = i;
+      while (e < text.size() && std::strchr("+-.eE0123456789", text[e])) ++e;
+      const std::string token = text.substr(i, e - i);
+      if (std::isinf(std::strtod(token.c_str(), nullptr)))
+        return (where().empty() ? std::string("case") : where()) + ": " + token + " is beyond a double (line " +
+               std::to_string(line) + ", column " + std::to_string(col) + ")";
+      col += static_cast<long>(e - i) - 1, i = e - 1;
+    }
+  }
+  return "";
+}
+
+}  // namespace
+
 Model load_case(const std::string& path, const std::vector<std::string>& sets) {
   std::ifstream in(path);
   if (!in) throw LoadError("", "cannot read case file " + path);
+  std::ostringstream buf;
+  buf << in.rdbuf();
+  const std::string text = buf.str();
   json j;
   try {
-    j = json::parse(in);
-  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number beyond a double
+    j = json::parse(text);
+  } catch (const json::out_of_range& e) {  // a number beyond a double: named as every other bad value
+    const std::string at = overflow_at(text);
+    if (at.empty()) throw LoadError("", "malformed JSON in " + path + ": " + e.what());
+    const std::size_t colon = at.find(": ");
+    throw LoadError(at.substr(0, colon), at.substr(colon + 2) + " in " + path);
+  } catch (const json::exception& e) {  // parse_error: its line and column are in the message
     throw LoadError("", "malformed JSON in " + path + ": " + e.what());
   }
   apply_overrides(j, sets);

@@ -166,9 +166,21 @@ PanelActions draw_panel(PanelState& s, const PanelView& v, Layout& layout) {
 
   // The run: progress while a rerun goes, the loader's or solver's message when it failed.
   if (v.running) {
-    char txt[48];
-    std::snprintf(txt, sizeof txt, "rerunning %.0f%%", 100.0 * v.progress);
-    ImGui::ProgressBar(static_cast<float>(v.progress), ImVec2(-FLT_MIN, 0), txt);
+    char txt[64];
+    // Time left from the pace so far (the solver's steps are about even over a run).
+    const double left = v.progress > 0.02 ? v.run_elapsed_s * (1.0 - v.progress) / v.progress : -1.0;
+    if (left < 0)
+      std::snprintf(txt, sizeof txt, "rerunning %.0f%%", 100.0 * v.progress);
+    else if (left < 90)
+      std::snprintf(txt, sizeof txt, "rerunning %.0f%%, %.0f s left", 100.0 * v.progress, left);
+    else
+      std::snprintf(txt, sizeof txt, "rerunning %.0f%%, %.0f min left", 100.0 * v.progress, left / 60.0);
+    ImGui::SetNextItemWidth(-ImGui::GetFontSize() * 4.5f);
+    ImGui::ProgressBar(static_cast<float>(v.progress), ImVec2(-ImGui::GetFontSize() * 4.5f, 0), txt);
+    mark("progress");
+    ImGui::SameLine();
+    if (ImGui::Button("Cancel", ImVec2(-FLT_MIN, 0))) act.cancel = true;
+    mark("cancel");
   } else if (shown) {
     ImGui::TextColored(kDimColour, "run %llu: %zu samples in %.0f ms", static_cast<unsigned long long>(shown->gen),
                        shown->record->frames.size(), shown->wall_ms);

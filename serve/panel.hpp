@@ -44,6 +44,7 @@ struct PanelView {          // what the controls show
   const RunOutcome* shown = nullptr;
   bool running = false;
   double progress = 0.0;    // of the rerun [0, 1]
+  double run_elapsed_s = 0.0;  // since the rerun started [s]
   std::string error;        // the last rerun's loader message or numerical failure
   bool recording = false;
   double record_progress = 0.0;
@@ -58,6 +59,7 @@ struct PanelActions {
   bool rerun = false;    // the draft changed: run it
   bool record = false;   // record the run shown
   bool rescene = false;  // magnification or trace changed: rebuild the scene
+  bool cancel = false;   // stop the rerun under way
 };
 
 // Widget rectangles {x0, y0, x1, y1} in frame pixels by name (GET /status), for automation.

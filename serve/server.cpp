@@ -3,19 +3,26 @@
 // Eigen (through core/) before httplib.h: it brings <resolv.h>, whose _res
 // macro breaks Eigen's headers read after it (hence also no unity batch).
 #include "core/load.hpp"
+#include "serve/guard.hpp"
 #include "serve/page.hpp"
 #include "serve/session.hpp"
 
 #include <httplib.h>
+#include <netdb.h>
+#include <poll.h>
 #include <pthread.h>
 #include <signal.h>
 #include <netinet/in.h>
 #include <sys/random.h>
 #include <sys/socket.h>
 
+#include <atomic>
 #include <charconv>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
+#include <list>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -64,10 +71,170 @@ void widen_backlog(int port) {
   }
 }
 
-std::string url_host(const std::string& bind) {
-  if (bind == "0.0.0.0" || bind.empty()) return "127.0.0.1";
-  if (bind == "::") return "[::1]";
-  return bind.find(':') != std::string::npos ? "[" + bind + "]" : bind;
+using Clock = std::chrono::steady_clock;
+
+// One accepted connection as the guard sees it.
+struct Conn {
+  int fd = -1;
+  std::string client;                  // client_key() of its peer
+  Clock::time_point deadline;          // the request being read must have arrived by then
+  std::atomic<bool> busy{false};       // in a handler (headers read): never evicted
+  std::atomic<bool> evicted{false};
+  bool close_after = false;            // an error answer, or a body left unread: no next request
+};
+thread_local Conn* tl_conn = nullptr;  // the worker's connection, for the handlers
+
+// A socket stream whose reads end at the connection's deadline: a request
+// trickled in a byte at a time (slowloris) is cut off, not waited for.
+class DeadlineStream : public httplib::Stream {
+ public:
+  DeadlineStream(Conn& c, int read_ms, int write_ms) : c_(c), read_ms_(read_ms), write_ms_(write_ms) {}
+  bool is_readable() const override { return wait(POLLIN, read_wait_ms()) > 0; }
+  bool is_writable() const override {
+    if (wait(POLLOUT, write_ms_) <= 0) return false;
+    if (wait(POLLIN, 0) <= 0) return true;  // nothing to read: alive
+    char b;
+    return ::recv(c_.fd, &b, 1, MSG_PEEK | MSG_DONTWAIT) > 0;  // 0: the peer closed
+  }
+  ssize_t read(char* ptr, size_t size) override {
+    if (off_ < len_) {
+      const size_t n = std::min(size, len_ - off_);
+      std::memcpy(ptr, buf_ + off_, n);
+      off_ += n;
+      return static_cast<ssize_t>(n);
+    }
+    if (!is_readable()) return -1;
+    const ssize_t n = ::recv(c_.fd, buf_, sizeof buf_, 0);
+    if (n <= 0) return n;
+    off_ = 0, len_ = static_cast<size_t>(n);
+    return read(ptr, size);
+  }
+  ssize_t write(const char* ptr, size_t size) override {
+    if (!is_writable()) return -1;
+    return ::send(c_.fd, ptr, size, MSG_NOSIGNAL);
+  }
+  void get_remote_ip_and_port(std::string& ip, int& port) const override { name(true, ip, port); }
+  void get_local_ip_and_port(std::string& ip, int& port) const override { name(false, ip, port); }
+  socket_t socket() const override { return c_.fd; }
+
+ private:
+  int read_wait_ms() const {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(c_.deadline - Clock::now()).count();
+    return static_cast<int>(std::clamp<long long>(left, 0, read_ms_));
+  }
+  int wait(short ev, int ms) const {
+    pollfd p{c_.fd, ev, 0};
+    int r;
+    while ((r = ::poll(&p, 1, ms)) < 0 && errno == EINTR) {}
+    return r > 0 && (p.revents & (ev | POLLHUP | POLLERR)) ? 1 : r;
+  }
+  void name(bool peer, std::string& ip, int& port) const {
+    sockaddr_storage a{};
+    socklen_t len = sizeof a;
+    const int r = peer ? ::getpeername(c_.fd, reinterpret_cast<sockaddr*>(&a), &len)
+                       : ::getsockname(c_.fd, reinterpret_cast<sockaddr*>(&a), &len);
+    char host[NI_MAXHOST], serv[NI_MAXSERV];
+    if (r == 0 && ::getnameinfo(reinterpret_cast<sockaddr*>(&a), len, host, sizeof host, serv, sizeof serv,
+                                NI_NUMERICHOST | NI_NUMERICSERV) == 0)
+      ip = host, port = std::atoi(serv);
+  }
+  Conn& c_;
+  int read_ms_, write_ms_;
+  char buf_[4096];
+  size_t off_ = 0, len_ = 0;
+};
+
+// httplib's server with a deadline on each request's headers and body and a
+// cap on one client's connections: at the cap, a new connection closes that
+// client's oldest one still reading a request or idle (a page's own requests
+// get through slow ones); when all are in handlers, the new one is refused.
+class GuardedServer : public httplib::Server {
+ public:
+  GuardedServer(double request_timeout_s, int max_per_client)
+      : request_timeout_(std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(request_timeout_s))),
+        cap_(static_cast<std::size_t>(max_per_client)) {}
+
+ private:
+  bool admit(Conn& c) {
+    std::lock_guard lk(mu_);
+    std::list<Conn*>& l = clients_[c.client];
+    if (l.size() >= cap_) {
+      Conn* victim = nullptr;
+      for (Conn* o : l)
+        if (!o->busy && !o->evicted) { victim = o; break; }
+      if (!victim) return false;
+      victim->evicted = true;
+      ::shutdown(victim->fd, SHUT_RDWR);  // its worker sees the end and closes it (the fd stays its own)
+    }
+    l.push_back(&c);
+    return true;
+  }
+  void leave(Conn& c) {
+    std::lock_guard lk(mu_);
+    auto it = clients_.find(c.client);
+    it->second.remove(&c);
+    if (it->second.empty()) clients_.erase(it);
+  }
+  bool wait_request(int fd) const {  // the next request's first byte, within the keep-alive time
+    pollfd p{fd, POLLIN, 0};
+    int r;
+    while ((r = ::poll(&p, 1, static_cast<int>(1000 * keep_alive_timeout_sec_))) < 0 && errno == EINTR) {}
+    return r > 0;
+  }
+  // Replaces httplib's loop over one connection's requests (the same steps,
+  // with DeadlineStream and the cap).
+  bool process_and_close_socket(socket_t sock) override {
+    Conn c;
+    c.fd = sock;
+    {
+      std::string ip;
+      int port = 0;
+      c.deadline = Clock::now();
+      DeadlineStream(c, 0, 0).get_remote_ip_and_port(ip, port);
+      c.client = client_key(ip);
+    }
+    bool ret = false;
+    if (admit(c)) {
+      tl_conn = &c;
+      const int read_ms = static_cast<int>(1000 * read_timeout_sec_ + read_timeout_usec_ / 1000);
+      const int write_ms = static_cast<int>(1000 * write_timeout_sec_ + write_timeout_usec_ / 1000);
+      for (std::size_t count = keep_alive_max_count_; svr_sock_ != INVALID_SOCKET && count > 0 && !c.evicted &&
+                                                      wait_request(sock);
+           --count) {
+        c.deadline = Clock::now() + request_timeout_;
+        DeadlineStream strm(c, read_ms, write_ms);
+        bool closed = false;
+        ret = process_request(strm, count == 1, closed, nullptr);
+        c.busy = false;
+        if (!ret || closed || c.close_after) break;
+      }
+      tl_conn = nullptr;
+      leave(c);
+    }
+    ::shutdown(sock, SHUT_RDWR);
+    ::close(sock);
+    return ret;
+  }
+
+  Clock::duration request_timeout_;
+  std::size_t cap_;
+  std::mutex mu_;
+  std::map<std::string, std::list<Conn*>> clients_;
+};
+
+// A request body read whole, at most `limit` bytes (chunked or not), as an
+// HTTP status: 0 when read, 413 when longer (the rest left unread: the
+// connection then closes), 400 when it ended early.
+int read_body(const httplib::ContentReader& reader, const httplib::Response& res, std::size_t limit, std::string& body) {
+  bool over = false;
+  const bool ok = reader([&](const char* data, std::size_t n) {
+    if (body.size() + n > limit) return over = true, false;
+    body.append(data, n);
+    return true;
+  });
+  if (ok) return 0;
+  if (tl_conn) tl_conn->close_after = true;
+  return over || res.status == 413 ? 413 : 400;  // 413: a Content-Length over the limit (httplib's check)
 }
 
 }  // namespace
@@ -114,6 +281,10 @@ int serve_main(const app::ServeArgs& a) {
   if (a.frames != "jpeg" && a.frames != "png") return fail("--frames must be jpeg or png", 2);
   if (a.quality < 1 || a.quality > 100) return fail("--quality must be in [1, 100]", 2);
   if (a.deltas != "on" && a.deltas != "off") return fail("--deltas must be on or off", 2);
+  if (!(a.request_timeout >= 0.1 && a.request_timeout <= 3600)) return fail("--request-timeout must be in [0.1, 3600] s", 2);
+  if (a.max_client_connections < 1 || a.max_client_connections > kWorkers - 8)
+    return fail("--max-client-connections must be in [1, " + std::to_string(kWorkers - 8) + "]", 2);
+  if (!(a.max_run_mb >= 1 && a.max_run_mb <= 1e6)) return fail("--max-run-mb must be in [1, 1e6]", 2);
   std::shared_ptr<const nlohmann::json> source;
   std::string name;
   try {
@@ -139,9 +310,10 @@ int serve_main(const app::ServeArgs& a) {
   so.codec = a.frames == "png" ? FrameCodec::png : FrameCodec::jpeg;
   so.jpeg_quality = a.quality;
   so.deltas = a.deltas == "on";
+  so.max_run_bytes = a.max_run_mb * 1e6;
   Session session(*source, name, so);
 
-  httplib::Server svr;
+  GuardedServer svr(a.request_timeout, a.max_client_connections);
   svr.new_task_queue = [] { return new httplib::ThreadPool(kWorkers); };
   svr.set_tcp_nodelay(true);  // small responses (acks, frames' last segments) go out at once
   svr.set_payload_max_length(kMaxEventBytes);
@@ -159,11 +331,25 @@ int serve_main(const app::ServeArgs& a) {
   if (port <= 0) return fail("cannot listen on " + a.bind + ":" + std::to_string(a.port), 1);
   widen_backlog(port);
   const std::string cookie = "slidelink_token_" + std::to_string(port);  // cookies are per host, not per port
+  const std::vector<std::string> local = local_addresses();
 
   svr.set_pre_routing_handler([&](const httplib::Request& req, httplib::Response& res) {
+    if (tl_conn) tl_conn->busy = true;  // its headers are in: a handler's, not evicted for a new connection
     res.set_header("Cache-Control", "no-store");
     res.set_header("X-Content-Type-Options", "nosniff");
     res.set_header("Referrer-Policy", "no-referrer");
+    // A page of another name that resolves here (DNS rebinding) is not this
+    // server, whatever its cookie: only loopback names and the bound address (as Jupyter).
+    if (!host_allowed(req.get_header_value("Host"), a.bind, local)) {
+      plain(res, 403, "403 Forbidden: Host '" + req.get_header_value("Host").substr(0, 64) +
+                          "' is not this server's name (open the URL slidelink serve printed)");
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    // Only GET and POST are routed; any other method's body would be read whole before a handler.
+    if (req.method != "GET" && req.method != "HEAD" && req.method != "POST") {
+      plain(res, 405, "405 Method Not Allowed");
+      return httplib::Server::HandlerResponse::Handled;
+    }
     const std::string q = req.has_param("token") ? req.get_param_value("token") : "";
     const std::string c = cookie_value(req.get_header_value("Cookie"), cookie);
     const std::string h = req.get_header_value("Authorization");
@@ -183,12 +369,21 @@ int serve_main(const app::ServeArgs& a) {
       res.set_header("Set-Cookie", cookie + "=" + token + "; Path=/; HttpOnly; SameSite=Strict");
     return httplib::Server::HandlerResponse::Unhandled;
   });
+  // An error answer ends the connection: a body it did not read (a 403's,
+  // a 413's) is not taken for the next request.
+  svr.set_post_routing_handler([](const httplib::Request&, httplib::Response& res) {
+    if (res.status < 400) return;
+    if (tl_conn) tl_conn->close_after = true;
+    res.headers.erase("Keep-Alive");
+    res.set_header("Connection", "close");
+  });
   svr.set_exception_handler([](const httplib::Request&, httplib::Response& res, std::exception_ptr) {
     plain(res, 500, "500 Internal Server Error");
   });
   svr.set_error_handler([](const httplib::Request&, httplib::Response& res) {
     const char* what = res.status == 400 ? "Bad Request" : res.status == 404 ? "Not Found"
-                       : res.status == 413 ? "Payload Too Large" : res.status == 414 ? "URI Too Long" : "Error";
+                       : res.status == 405 ? "Method Not Allowed" : res.status == 413 ? "Payload Too Large"
+                       : res.status == 414 ? "URI Too Long" : "Error";
     if (res.body.empty()) plain(res, res.status, std::to_string(res.status) + " " + what);
   });
 
@@ -231,9 +426,13 @@ int serve_main(const app::ServeArgs& a) {
     res.set_header("X-Bytes", std::to_string(b.bytes->size()));  // on the wire
     res.set_content(*b.bytes, b.mime);
   });
-  svr.Post("/events", [&](const httplib::Request& req, httplib::Response& res) {
-    std::string err;
-    std::optional<InputBatch> b = parse_batch(req.body, err);
+  // Every POST reads its body through read_body: chunked or not, never more than kMaxEventBytes.
+  svr.Post("/events", [&](const httplib::Request&, httplib::Response& res, const httplib::ContentReader& reader) {
+    std::string body, err;
+    if (const int st = read_body(reader, res, kMaxEventBytes, body))
+      return plain(res, st, st == 413 ? "413 Payload Too Large: events are at most " + std::to_string(kMaxEventBytes) + " bytes"
+                                      : "400 Bad Request: the body ended early");
+    std::optional<InputBatch> b = parse_batch(body, err);
     if (!b) {
       std::fprintf(stderr, "slidelink serve: events refused (400): %s\n", err.c_str());
       return plain(res, 400, "400 Bad Request: " + err);
@@ -244,13 +443,21 @@ int serve_main(const app::ServeArgs& a) {
   svr.Get("/status", [&](const httplib::Request&, httplib::Response& res) {
     res.set_content(session.status().dump(), "application/json");
   });
-  svr.Post("/rerun", [&](const httplib::Request&, httplib::Response& res) {
-    session.rerun();
-    res.status = 202;
-  });
-  svr.Post("/record", [&](const httplib::Request&, httplib::Response& res) {
-    session.record();
-    res.status = 202;
+  auto bodiless = [&](void (Session::*action)()) {
+    return [&, action](const httplib::Request&, httplib::Response& res, const httplib::ContentReader& reader) {
+      std::string body;
+      if (const int st = read_body(reader, res, kMaxEventBytes, body)) return plain(res, st, std::to_string(st));
+      (session.*action)();
+      res.status = 202;
+    };
+  };
+  svr.Post("/rerun", bodiless(&Session::rerun));
+  svr.Post("/record", bodiless(&Session::record));
+  svr.Post("/cancel", bodiless(&Session::cancel));
+  svr.Post(".*", [&](const httplib::Request&, httplib::Response& res, const httplib::ContentReader& reader) {
+    std::string body;
+    const int st = read_body(reader, res, kMaxEventBytes, body);
+    plain(res, st ? st : 404, st ? std::to_string(st) : "404 Not Found");
   });
   svr.Get("/download", [&](const httplib::Request& req, httplib::Response& res) {
     std::uint64_t id = 0;
@@ -267,7 +474,14 @@ int serve_main(const app::ServeArgs& a) {
   });
 
   std::thread listener([&] { svr.listen_after_bind(); });
-  std::printf("serving http://%s:%d/?token=%s\n", url_host(a.bind).c_str(), port, token.c_str());
+  if (!is_loopback(a.bind) && a.bind != "localhost")
+    std::fprintf(stderr,
+                 "slidelink serve: warning: listening on %s, not loopback: the token, the frames and the recordings "
+                 "cross the network unencrypted, and whoever reads the URL drives this server. Prefer --bind 127.0.0.1 "
+                 "with ssh -L %d:127.0.0.1:%d.\n",
+                 is_wildcard(a.bind) ? (a.bind.empty() ? "every interface" : (a.bind + " (every interface)").c_str()) : a.bind.c_str(),
+                 port, port);
+  std::printf("serving http://%s:%d/?token=%s\n", url_host(a.bind, local).c_str(), port, token.c_str());
   std::fflush(stdout);
 
   int sig = 0;

@@ -42,12 +42,23 @@ std::int64_t epoch_us() {
 // Thrown from the run's observer when a newer edit supersedes it.
 struct Superseded {};
 
-// The frames of a run are kept for playback: their size is bounded. [doubles]
-constexpr double kMaxStoredValues = 4e7;
+}  // namespace
+
+double run_bytes(const Model& m, int record_fps) {
+  // Per kept sample: its FrameState with q on the heap, the CSV row
+  // (columns of up to ~16 characters), the charts' four floats.
+  const double columns = static_cast<double>(std::count(CsvTrace::header(), CsvTrace::header() + std::strlen(CsvTrace::header()), ',') + 1);
+  const double frame = sizeof(render::FrameState) + 8.0 * m.dofs + 32.0;
+  const double rows = std::floor(m.duration / m.output_interval) + 1;
+  const double recorded = std::floor(m.duration * record_fps) + 1;  // a recording simulates again at 1/fps
+  return rows * (frame + 16.0 * columns + 16.0) + recorded * frame;
+}
+
+namespace {
 
 // A run of `j`: the frames at the case's output interval (the CSV's rows,
 // so the CSV is `slidelink run`'s, byte for byte) with the charts' series.
-std::shared_ptr<RunOutcome> run_case(const json& j, const std::string& name, std::uint64_t gen,
+std::shared_ptr<RunOutcome> run_case(const json& j, const std::string& name, std::uint64_t gen, const SessionOptions& opt,
                                      std::atomic<double>& progress, const std::atomic<bool>& cancel) {
   auto out = std::make_shared<RunOutcome>();
   out->gen = gen;
@@ -59,10 +70,17 @@ std::shared_ptr<RunOutcome> run_case(const json& j, const std::string& name, std
       out->error = "beam.discretisation: spectral runs are not drawn (the scene draws the FE mesh)";
       return out;
     }
+    // Everything of a run stays in memory (playback, the CSV, a recording):
+    // a typed duration must not take the machine's.
     const double rows = std::floor(m.duration / m.output_interval) + 1;
-    if (rows * m.dofs > kMaxStoredValues) {
-      out->error = "output.interval: " + std::to_string(static_cast<long>(rows)) + " samples of " +
-                   std::to_string(m.dofs) + " coordinates are too many to keep for playback (raise it)";
+    const double bytes = run_bytes(m, opt.record_fps);
+    if (bytes > opt.max_run_bytes) {
+      char msg[320];
+      std::snprintf(msg, sizeof msg,
+                    "duration: %.0f samples (duration / output.interval) would hold about %.0f MB, more than serve keeps "
+                    "for one run (%.0f MB, --max-run-mb): shorten duration or raise output.interval",
+                    rows, bytes / 1e6, opt.max_run_bytes / 1e6);
+      out->error = msg;
       return out;
     }
     CsvTrace trace(m);
@@ -178,7 +196,9 @@ struct Session::Impl {
   std::shared_ptr<const RunOutcome> finished;  // for the render thread
   std::vector<Recording> records;
   std::atomic<bool> cancel_run{false};
+  bool user_cancel = false;          // the run under way was cancelled (not superseded by an edit)
   std::atomic<double> run_progress{0.0};
+  Clock::time_point run_started = Clock::now();
 
   std::thread render_thread, run_thread;
 
@@ -236,12 +256,21 @@ struct Session::Impl {
       const std::uint64_t gen = ++run_gen;
       running = true;
       cancel_run = false;
+      user_cancel = false;
       run_progress = 0.0;
+      run_started = Clock::now();
       lk.unlock();
       std::shared_ptr<RunOutcome> out;
       try {
-        out = run_case(j, name, gen, run_progress, cancel_run);
+        out = run_case(j, name, gen, opt, run_progress, cancel_run);
       } catch (const Superseded&) {
+        std::lock_guard g(mu);
+        if (user_cancel && !run_job) {  // cancelled: said so; the run shown stays
+          out = std::make_shared<RunOutcome>();
+          out->gen = gen;
+          out->error = "rerun cancelled at " + std::to_string(static_cast<int>(100 * run_progress.load())) +
+                       "% (the run shown is the last one that finished)";
+        }
       } catch (const std::exception& e) {  // out of memory, a render error: reported, never fatal
         out = std::make_shared<RunOutcome>();
         out->gen = gen;
@@ -255,6 +284,14 @@ struct Session::Impl {
       }
       wake.notify_all();
     }
+  }
+
+  void cancel() {  // under mu
+    if (!running) return;
+    run_job.reset();
+    user_cancel = true;
+    cancel_run = true;
+    wake_run.notify_all();
   }
 
   void submit(json j) {  // under mu
@@ -335,6 +372,7 @@ struct Session::Impl {
       for (const Recording& r : records) v.records.push_back(r.stem);
     }
     v.progress = run_progress.load();
+    v.run_elapsed_s = seconds(Clock::now() - run_started);
     v.error = !run_error.empty() ? run_error : scene_error;
     v.recording = job != nullptr;
     v.record_progress = job ? job->progress() : 0.0;
@@ -349,6 +387,10 @@ struct Session::Impl {
       submit(ps.draft);
     }
     if (a.record) start_record();
+    if (a.cancel) {
+      std::lock_guard lk(mu);
+      cancel();
+    }
     if (scene) scene->compose(*canvas, frame_index());
     cursor = css_cursor(ImGui::GetMouseCursor());
   }
@@ -681,6 +723,13 @@ void Session::rerun() {
   Impl& I = *impl_;
   std::lock_guard lk(I.mu);
   I.rerun_request = true;
+  I.wake.notify_all();
+}
+
+void Session::cancel() {
+  Impl& I = *impl_;
+  std::lock_guard lk(I.mu);
+  I.cancel();
   I.wake.notify_all();
 }
 

@@ -19,6 +19,10 @@
 #include "serve/codec.hpp"
 #include "serve/input.hpp"
 
+namespace slidelink {
+struct Model;
+}
+
 namespace slidelink::serve {
 
 struct SessionOptions {
@@ -28,6 +32,7 @@ struct SessionOptions {
   bool deltas = true;         // changed tiles to a page that asks for them (codec.hpp); else whole frames
   int record_fps = 30;        // MP4 recordings
   double max_fps = 60.0;      // playback frames per second, at most
+  double max_run_bytes = 64e6;   // a run needing more (frames, CSV, recording) is refused with a message
 };
 
 // One picture as published to the page: whole (compressed by the codec, on
@@ -77,6 +82,10 @@ struct Download {
   std::string path, filename, mime;
 };
 
+// About what one run of `m` holds in a session (its frames, CSV, charts and
+// a recording's frames). [bytes]
+double run_bytes(const Model& m, int record_fps);
+
 class Session {
  public:
   // `case_json` must load (the caller checked it); `name` is its default name.
@@ -96,6 +105,7 @@ class Session {
   nlohmann::json status() const;
   void rerun();   // reruns the case as edited
   void record();  // records the run shown (nothing without one, or while one records)
+  void cancel();  // stops the rerun under way (the run shown stays)
   std::optional<Download> download(int id, const std::string& kind) const;
   Counters counters() const;
   void stop();    // idempotent; wakes every waiter

@@ -21,6 +21,8 @@
 #include <thread>
 #include <vector>
 
+#include "serve/guard.hpp"
+
 #include <httplib.h>  // last: its <resolv.h> defines _res
 
 extern char** environ;
@@ -69,15 +71,17 @@ double cpu_seconds(pid_t pid) {
 struct Server {
   pid_t pid = -1;
   int out = -1;
-  std::string stdout_text, url, token;
+  std::string stdout_text, url, token, host;
   int port = 0;
 
-  explicit Server(const std::vector<std::string>& args) {
+  // `err_path`: a file for its stderr (else the test's).
+  explicit Server(const std::vector<std::string>& args, const std::string& err_path = "") {
     int p[2];
     REQUIRE(::pipe(p) == 0);
     posix_spawn_file_actions_t fa;
     posix_spawn_file_actions_init(&fa);
     posix_spawn_file_actions_adddup2(&fa, p[1], 1);
+    if (!err_path.empty()) posix_spawn_file_actions_addopen(&fa, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     posix_spawn_file_actions_addclose(&fa, p[0]);
     std::vector<std::string> argv_s{kBin, "serve"};
     argv_s.insert(argv_s.end(), args.begin(), args.end());
@@ -100,19 +104,24 @@ struct Server {
       if (n <= 0) break;
       stdout_text.append(buf, static_cast<std::size_t>(n));
     }
-    // "serving http://127.0.0.1:PORT/?token=<32 hex>\n" (no std::regex: GCC 12 warns inside it under ASan)
-    const std::string head = "serving http://127.0.0.1:", mid = "/?token=";
+    // "serving http://HOST:PORT/?token=<32 hex>\n" (no std::regex: GCC 12 warns inside it under ASan)
+    const std::string scheme = "serving http://", mid = "/?token=";
     const std::size_t eol = stdout_text.find('\n');
-    if (stdout_text.rfind(head, 0) != 0 || eol == std::string::npos) return false;
-    const std::size_t m = stdout_text.find(mid, head.size());
-    if (m == std::string::npos || m == head.size() || m > eol) return false;
+    if (stdout_text.rfind(scheme, 0) != 0 || eol == std::string::npos) return false;
+    const std::size_t m = stdout_text.find(mid, scheme.size());
+    if (m == std::string::npos || m > eol) return false;
+    const std::size_t colon = stdout_text.rfind(':', m);
+    if (colon == std::string::npos || colon < scheme.size()) return false;
+    host = stdout_text.substr(scheme.size(), colon - scheme.size());
+    const std::string head = stdout_text.substr(0, colon + 1);
+    if (m == head.size()) return false;
     const std::string digits = stdout_text.substr(head.size(), m - head.size());
     const std::string tok = stdout_text.substr(m + mid.size(), eol - m - mid.size());
     if (digits.find_first_not_of("0123456789") != std::string::npos || digits.size() > 5) return false;
     if (tok.size() != 32 || tok.find_first_not_of("0123456789abcdef") != std::string::npos) return false;
     port = std::stoi(digits);
     token = tok;
-    url = "http://127.0.0.1:" + std::to_string(port) + "/?token=" + token;
+    url = "http://" + host + ":" + std::to_string(port) + "/?token=" + token;
     return true;
   }
   httplib::Client client() const {
@@ -174,6 +183,35 @@ int raw_status(int port, const std::string& request) {
   ::close(s);
   return got.rfind("HTTP/1.1 ", 0) == 0 ? std::stoi(got.substr(9, 3)) : 0;
 }
+
+// A connection to the server on loopback (-1: refused).
+int connect_to(int port) {
+  const int s = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(static_cast<std::uint16_t>(port));
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (::connect(s, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) return ::close(s), -1;
+  return s;
+}
+
+// Whether the server closed `fd` (read gives 0 or an error) within `ms`; what it sent is appended to `got`.
+bool closed_within(int fd, int ms, std::string* got = nullptr) {
+  const auto t_end = Clock::now() + std::chrono::milliseconds(ms);
+  char buf[4096];
+  while (Clock::now() < t_end) {
+    pollfd pf{fd, POLLIN, 0};
+    const int left = static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(t_end - Clock::now()).count());
+    if (::poll(&pf, 1, std::max(1, left)) <= 0) continue;
+    const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
+    if (n <= 0) return true;
+    if (got) got->append(buf, static_cast<std::size_t>(n));
+  }
+  return false;
+}
+
+// The status' error line, once the render thread has said one.
+bool said(const json& st) { return st.contains("error") && st["error"].is_string() && !st["error"].get<std::string>().empty(); }
 
 std::vector<fs::path> temporaries(const fs::path& dir) {
   std::vector<fs::path> t;
@@ -434,6 +472,218 @@ TEST_CASE("a case that does not load: exit 2 naming the key, nothing on stdout")
   CHECK(!s.read_line(30));
   CHECK(s.stdout_text.empty());
   CHECK(s.stop(0) == 2);  // signal 0: only waits
+}
+
+TEST_CASE("a chunked body over 64 KiB gets 413 before the server has read it all, on every POST") {
+  TempDir tmp("chunked");
+  Server s({kCase, "--out", (tmp.path / "out").string()});
+  REQUIRE(s.read_line());
+  for (const char* path : {"/events", "/rerun", "/nothing"}) {
+    const int fd = connect_to(s.port);
+    REQUIRE(fd >= 0);
+    const std::string head = "POST " + std::string(path) + " HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(s.port) +
+                             "\r\nAuthorization: token " + s.token +
+                             "\r\nContent-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n";
+    REQUIRE(::send(fd, head.data(), head.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(head.size()));
+    // 8 MB of chunks, never the last one: an answer before the body ends is one that did not wait for it.
+    const std::string chunk = "4000\r\n" + std::string(0x4000, ' ') + "\r\n";
+    std::string got;
+    std::size_t sent = 0;
+    const auto t_end = Clock::now() + std::chrono::seconds(4);
+    while (got.find("\r\n") == std::string::npos && Clock::now() < t_end) {
+      pollfd pf{fd, static_cast<short>(POLLIN | (sent < (8u << 20) ? POLLOUT : 0)), 0};
+      if (::poll(&pf, 1, 100) <= 0) continue;
+      if (pf.revents & POLLIN) {
+        char buf[512];
+        const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
+        if (n <= 0) break;
+        got.append(buf, static_cast<std::size_t>(n));
+      } else if (pf.revents & POLLOUT) {
+        const ssize_t n = ::send(fd, chunk.data(), chunk.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+        if (n > 0) sent += static_cast<std::size_t>(n);
+        else if (errno != EAGAIN) break;
+      }
+    }
+    MESSAGE(std::string(path) << ": answered after " << sent / 1024 << " KiB sent: " << got.substr(0, got.find('\r')));
+    CHECK_MESSAGE(got.rfind("HTTP/1.1 413", 0) == 0, path << ": " << got.substr(0, 40));
+    CHECK(closed_within(fd, 3000));  // the rest of the body is not read as a next request
+    ::close(fd);
+  }
+  // Another method's body would be read whole before any handler: refused unread.
+  CHECK(raw_status(s.port, "PUT /events HTTP/1.1\r\nHost: 127.0.0.1\r\nAuthorization: token " + s.token +
+                               "\r\nTransfer-Encoding: chunked\r\n\r\n4000\r\n") == 405);
+  auto ok = s.client().Post("/events", s.auth(), "{\"seq\": 1}", "application/json");
+  REQUIRE(ok);
+  CHECK(ok->status == 204);
+  CHECK(s.stop(SIGTERM) == 0);
+}
+
+TEST_CASE("a request trickled a byte at a time is cut off at --request-timeout") {
+  TempDir tmp("slowloris");
+  Server s({kCase, "--out", (tmp.path / "out").string(), "--request-timeout", "1"});
+  REQUIRE(s.read_line());
+  const int fd = connect_to(s.port);
+  REQUIRE(fd >= 0);
+  const auto t0 = Clock::now();
+  const std::string req = "GET /status HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Slow: " + std::string(100, 'a');
+  bool closed = false;
+  for (std::size_t i = 0; i < req.size() && !closed; ++i) {  // a byte every 150 ms, each within the read timeout
+    if (::send(fd, &req[i], 1, MSG_NOSIGNAL) != 1) break;
+    closed = closed_within(fd, 150);
+    if (std::chrono::duration<double>(Clock::now() - t0).count() > 5) break;
+  }
+  const double s_open = std::chrono::duration<double>(Clock::now() - t0).count();
+  MESSAGE("a trickling request was cut after " << s_open << " s");
+  CHECK(closed);
+  CHECK(s_open > 0.8);
+  CHECK(s_open < 2.5);
+  ::close(fd);
+  CHECK(s.status()["case"] == "fig07_deploy_rotate");  // and the server serves on
+  CHECK(s.stop(SIGTERM) == 0);
+}
+
+TEST_CASE("one client's connections are capped: a new one closes its oldest idle one; all busy, it is refused") {
+  TempDir tmp("cap");
+  Server s({kCase, "--out", (tmp.path / "out").string(), "--max-client-connections", "4"});
+  REQUIRE(s.read_line());
+  std::vector<int> slow;
+  for (int i = 0; i < 4; ++i) {
+    const int fd = connect_to(s.port);
+    REQUIRE(fd >= 0);
+    (void)!::write(fd, "GET / HTTP/1.1\r\n", 16);  // half a request, never finished
+    slow.push_back(fd);
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  auto r = s.client().Get("/?token=" + s.token);  // a fifth: the page loads
+  REQUIRE(r);
+  CHECK(r->status == 200);
+  CHECK(closed_within(slow[0], 1000));  // the oldest made room
+  for (int fd : slow) ::close(fd);
+  // Four frame requests waiting in handlers are not evicted: a fifth connection is.
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  std::vector<int> busy;
+  const std::string wait = "GET /frame?after=1000000 HTTP/1.1\r\nHost: 127.0.0.1\r\nAuthorization: token " + s.token + "\r\n\r\n";
+  for (int i = 0; i < 4; ++i) {
+    const int fd = connect_to(s.port);
+    REQUIRE(fd >= 0);
+    (void)!::write(fd, wait.data(), wait.size());
+    busy.push_back(fd);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const int extra = connect_to(s.port);
+  REQUIRE(extra >= 0);
+  std::string got;
+  CHECK(closed_within(extra, 1500, &got));
+  CHECK(got.empty());
+  for (int fd : busy) CHECK(!closed_within(fd, 0));
+  ::close(extra);
+  CHECK(s.stop(SIGTERM) == 0);
+  for (int fd : busy) ::close(fd);
+}
+
+TEST_CASE("a Host that is not this server's name gets 403, token or cookie (DNS rebinding)") {
+  TempDir tmp("host");
+  Server s({kCase, "--out", (tmp.path / "out").string()});
+  REQUIRE(s.read_line());
+  auto c = s.client();
+  const std::string port = std::to_string(s.port);
+  auto evil = c.Get("/status", {{"Authorization", "token " + s.token}, {"Host", "evil.example:" + port}});
+  REQUIRE(evil);
+  CHECK(evil->status == 403);
+  CHECK(evil->body.find("Host") != std::string::npos);
+  auto page = c.Get("/?token=" + s.token, {{"Host", "evil.example:" + port}});
+  CHECK(page->status == 403);
+  CHECK(page->get_header_value("Set-Cookie").empty());
+  const std::string cookie = "slidelink_token_" + port + "=" + s.token;
+  auto post = c.Post("/rerun", {{"Cookie", cookie}, {"Host", "evil.example:" + port}, {"Origin", "http://evil.example:" + port}},
+                     "", "text/plain");
+  CHECK(post->status == 403);
+  for (const std::string& h : {"localhost:" + port, "127.0.0.1:" + port}) {
+    auto ok = c.Get("/status", {{"Authorization", "token " + s.token}, {"Host", h}});
+    REQUIRE(ok);
+    CHECK_MESSAGE(ok->status == 200, h);
+  }
+  CHECK(s.stop(SIGTERM) == 0);
+}
+
+TEST_CASE("--bind 0.0.0.0 warns that the token crosses the network and prints an address of this machine") {
+  TempDir tmp("bind");
+  const fs::path err = tmp.path / "stderr.txt";
+  // Reached here only over loopback; the port is open on every interface for the test's second.
+  Server s({kCase, "--out", (tmp.path / "out").string(), "--bind", "0.0.0.0"}, err.string());
+  REQUIRE_MESSAGE(s.read_line(), s.stdout_text);
+  const std::vector<std::string> local = slidelink::serve::local_addresses();
+  CHECK(s.host != "0.0.0.0");
+  CHECK(std::find(local.begin(), local.end(), s.host) != local.end());
+  bool other = false;
+  for (const std::string& a : local) other = other || (a.find('.') != std::string::npos && !slidelink::serve::is_loopback(a));
+  if (other) CHECK(!slidelink::serve::is_loopback(s.host));
+  auto r = s.client().Get("/status", s.auth());
+  REQUIRE(r);
+  CHECK(r->status == 200);
+  CHECK(s.stop(SIGTERM) == 0);
+  const std::string e = slurp(err);
+  CHECK(e.find("warning") != std::string::npos);
+  CHECK(e.find("unencrypted") != std::string::npos);
+  MESSAGE("printed " << s.host << "; stderr: " << e.substr(0, e.find('\n')));
+}
+
+TEST_CASE("a run too large to keep is refused naming duration and its size") {
+  TempDir tmp("big");
+  Server s({kCase, "--out", (tmp.path / "out").string(), "--set", "duration=500", "--set", "joints.slide.rate=0.001"});
+  REQUIRE(s.read_line());
+  json st;
+  for (int i = 0; i < 500 && !said(st = s.status()); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  CHECK(st["runs"] == 1);
+  REQUIRE(said(st));
+  const std::string e = st["error"];
+  MESSAGE(e);
+  CHECK(e.rfind("duration: 100001 samples", 0) == 0);
+  CHECK(e.find("MB") != std::string::npos);
+  CHECK(e.find("--max-run-mb") != std::string::npos);
+  CHECK(!st.contains("shown"));
+  CHECK(s.stop(SIGTERM) == 0);
+}
+
+TEST_CASE("a number beyond a double in the case: exit 2 naming beam.EI with its line and column") {
+  TempDir tmp("overflow");
+  const fs::path bad = tmp.path / "bad.json", err = tmp.path / "stderr.txt";
+  std::string text = slurp(kCase);
+  const std::size_t at = text.find("756.65");
+  text.replace(at, 6, "1e999");
+  std::ofstream(bad) << text;
+  const std::string before = text.substr(0, at);
+  const long line = 1 + std::count(before.begin(), before.end(), '\n');
+  const long col = static_cast<long>(at - before.rfind('\n'));
+  Server s({bad.string()}, err.string());
+  CHECK(!s.read_line(30));
+  CHECK(s.stop(0) == 2);
+  const std::string e = slurp(err);
+  MESSAGE(e);
+  CHECK(e.find("beam.EI: 1e999") != std::string::npos);
+  CHECK(e.find("line " + std::to_string(line) + ", column " + std::to_string(col)) != std::string::npos);
+}
+
+TEST_CASE("a long run can be cancelled: it stops at once and the panel says so") {
+  TempDir tmp("cancel");
+  // A run of minutes (the n = 4096 took half an hour); cancelled within a second of starting.
+  Server s({kCase, "--out", (tmp.path / "out").string(), "--set", "beam.elements=400"});
+  REQUIRE(s.read_line());
+  json st;
+  for (int i = 0; i < 200 && !((st = s.status())["running"] == true && st["progress"] > 0.0); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  REQUIRE(st["running"] == true);
+  const auto t0 = Clock::now();
+  REQUIRE(s.client().Post("/cancel", s.auth(), "", "text/plain")->status == 202);
+  for (int i = 0; i < 250 && ((st = s.status())["running"] == true || !said(st)); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const double ms = 1e3 * std::chrono::duration<double>(Clock::now() - t0).count();
+  MESSAGE("cancelled in " << ms << " ms: " << st["error"]);
+  CHECK(st["running"] == false);
+  CHECK(ms < 2000);
+  CHECK(st["error"].dump().find("cancelled") != std::string::npos);
+  CHECK(s.stop(SIGTERM) == 0);
 }
 
 }  // TEST_SUITE

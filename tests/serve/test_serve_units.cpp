@@ -13,8 +13,11 @@
 
 #include "render/png_io.hpp"
 #include "serve/codec.hpp"
+#include "core/load.hpp"
+#include "serve/guard.hpp"
 #include "serve/input.hpp"
 #include "serve/server.hpp"
+#include "serve/session.hpp"
 
 using namespace slidelink::serve;
 
@@ -224,6 +227,51 @@ TEST_CASE("changed tiles: only the 32x32 tiles that differ, runs merged, and the
   }
   CHECK(off == raw.size());
   CHECK(c.rgba == b.rgba);
+}
+
+TEST_CASE("Host: loopback names and the bound address only, so a rebound DNS name is refused") {
+  const std::vector<std::string> local{"127.0.0.1", "192.168.7.9", "fe80::1", "box"};
+  for (const char* h : {"127.0.0.1:8000", "localhost:8000", "LOCALHOST", "[::1]:8000", "127.0.0.2:1", "localhost"})
+    CHECK_MESSAGE(host_allowed(h, "127.0.0.1", local), h);
+  for (const char* h : {"evil.example:8000", "evil.example", "", "192.168.7.9:8000", "localhost.evil.example:1", "[::2]:1",
+                        "127.0.0.1.evil.example"})
+    CHECK_MESSAGE(!host_allowed(h, "127.0.0.1", local), h);
+  CHECK(host_allowed("192.168.7.9:8000", "192.168.7.9", local));  // the bound address
+  CHECK(!host_allowed("10.0.0.1:8000", "192.168.7.9", local));
+  // Every interface: this machine's addresses and name, still no other name.
+  CHECK(host_allowed("192.168.7.9:8000", "0.0.0.0", local));
+  CHECK(host_allowed("box:8000", "0.0.0.0", local));
+  CHECK(host_allowed("[fe80::1]:8000", "::", local));
+  CHECK(!host_allowed("evil.example:8000", "0.0.0.0", local));
+  CHECK(host_name("[::1]:80") == "::1");
+  CHECK(host_name("a.b:80") == "a.b");
+}
+
+TEST_CASE("the URL names the address a reader can reach: the bound one, else a real interface's") {
+  const std::vector<std::string> ifs{"127.0.0.1", "::1", "fe80::2", "10.1.2.3", "2001:db8::5"};
+  CHECK(url_host("127.0.0.1", ifs) == "127.0.0.1");
+  CHECK(url_host("::1", ifs) == "[::1]");
+  CHECK(url_host("0.0.0.0", ifs) == "10.1.2.3");
+  CHECK(url_host("::", ifs) == "10.1.2.3");
+  CHECK(url_host("::", {"::1", "fe80::2", "2001:db8::5"}) == "[2001:db8::5]");
+  CHECK(url_host("0.0.0.0", {"127.0.0.1"}) == "127.0.0.1");  // nothing else to name
+  CHECK(is_loopback("127.9.9.9"));
+  CHECK(is_loopback("::ffff:127.0.0.1"));
+  CHECK(!is_loopback("0.0.0.0"));
+  CHECK(!is_loopback("10.0.0.1"));
+  CHECK(client_key("127.0.0.5") == client_key("::1"));
+  CHECK(client_key("10.0.0.1") != client_key("10.0.0.2"));
+}
+
+TEST_CASE("what one run holds grows with its samples, and 500 s of Fig. 7 is over the default cap") {
+  const std::string kCase = std::string(SLIDELINK_SOURCE_DIR) + "/cases/fig07_deploy_rotate.json";
+  const slidelink::Model m4 = slidelink::load_case(kCase);
+  const slidelink::Model m500 = slidelink::load_case(kCase, {"duration=500", "joints.slide.rate=0.001"});
+  const double b4 = run_bytes(m4, 30), b500 = run_bytes(m500, 30);
+  MESSAGE("fig07: 4 s " << b4 / 1e6 << " MB, 500 s " << b500 / 1e6 << " MB");
+  CHECK(b500 > 100 * b4);
+  CHECK(b4 < 5e6);                            // the paper's case is kept
+  CHECK(b500 > SessionOptions{}.max_run_bytes);  // 100,001 samples are not (the server grew by 68 MB holding them)
 }
 
 }  // TEST_SUITE
