@@ -141,14 +141,17 @@ int plot_sweep(const PlotSweepArgs& a) {
   }
   std::vector<PlotSeries> series;
   int skipped = 0;
+  std::vector<double> failed_x;  // runs that ran and failed (or crashed): marked, not left out
   for (const std::string& g : groups) {
     std::vector<std::pair<double, double>> pts;
     for (const auto& r : rows) {
       if (gcol >= 0 && r[static_cast<std::size_t>(gcol)] != g) continue;
       double x = 0, y = 0;
       if (!to_number(r[static_cast<std::size_t>(xcol)], x)) return fail("--x " + a.x + ": value '" + r[static_cast<std::size_t>(xcol)] + "' is not a number", bad_input);
-      if (r[static_cast<std::size_t>(scol)] != "ok" || !to_number(r[static_cast<std::size_t>(ycol)], y)) {
-        ++skipped;
+      const std::string& status = r[static_cast<std::size_t>(scol)];
+      if (status != "ok" || !to_number(r[static_cast<std::size_t>(ycol)], y)) {
+        if (status == "failed" || status == "crashed") failed_x.push_back(x);
+        else ++skipped;
         continue;
       }
       pts.emplace_back(x, y);
@@ -157,9 +160,30 @@ int plot_sweep(const PlotSweepArgs& a) {
     PlotSeries s;
     s.label = gcol >= 0 ? a.group + " = " + g : a.y;
     for (const auto& [x, y] : pts) s.x.push_back(x), s.y.push_back(y);
-    if (!s.x.empty()) series.push_back(std::move(s));
+    // More groups than the 8 series colours: each its own hue (they repeated from the 9th).
+    if (groups.size() > 8) {
+      const auto c = sweep::group_colour(static_cast<std::size_t>(&g - groups.data()), groups.size());
+      s.colour = Rgba{c[0], c[1], c[2], 255};
+    }
+    series.push_back(std::move(s));  // an empty group too: its colour is its own, and the legend says it has no value
   }
-  if (series.empty()) return fail("no ok run has a value of " + a.y, numerical_failure);
+  const bool any = std::any_of(series.begin(), series.end(), [](const PlotSeries& s) { return !s.x.empty(); });
+  if (!any) return fail("no ok run has a value of " + a.y, numerical_failure);
+  for (PlotSeries& s : series)
+    if (s.x.empty()) s.label += " (no value)";
+  if (!failed_x.empty()) {
+    // Failed runs have no y: marked at the bottom of the range the ok runs span, one marker each.
+    double y_floor = INFINITY;
+    for (const PlotSeries& s : series)
+      for (double y : s.y)
+        if (!a.log_y || y > 0) y_floor = std::min(y_floor, y);
+    PlotSeries f;
+    f.label = std::to_string(failed_x.size()) + " failed run" + (failed_x.size() > 1 ? "s" : "") + " (no value, at the bottom)";
+    f.colour = Rgba{sweep::kFailedColour[0], sweep::kFailedColour[1], sweep::kFailedColour[2], 255};
+    f.line = false;
+    for (double x : failed_x) f.x.push_back(x), f.y.push_back(y_floor);
+    series.push_back(std::move(f));
+  }
   po.x_label = a.x;
   po.y_label = a.y;
   po.markers = true;
@@ -173,7 +197,9 @@ int plot_sweep(const PlotSweepArgs& a) {
   } catch (const RenderError& e) {
     return fail(e.what(), io_error);
   }
-  if (skipped) std::fprintf(stderr, "slidelink plot-sweep: %d runs without a value (failed, missing or empty) left out\n", skipped);
+  if (!failed_x.empty())
+    std::fprintf(stderr, "slidelink plot-sweep: %zu failed runs marked at the bottom of the plot\n", failed_x.size());
+  if (skipped) std::fprintf(stderr, "slidelink plot-sweep: %d runs without a value (missing or empty) left out\n", skipped);
   return ok;
 }
 

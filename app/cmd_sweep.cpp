@@ -61,7 +61,8 @@ struct SweepArgs {
   std::string spec, out, emit;
   std::vector<std::string> sets, sbatch;
   int jobs = 0;        // 0: one per core
-  int chunk_size = 0;  // runs per command line (--emit); 0: 1 for parallel, 10 for slurm
+  int chunk_size = 0;  // runs per command line (--emit); not given: 1 for parallel, 10 for slurm
+  bool chunk_given = false;
   bool quiet = false, error_estimate = false;
 };
 
@@ -362,7 +363,9 @@ int cmd_sweep(const SweepArgs& a) {
   if (a.emit != "" && a.emit != "parallel" && a.emit != "slurm")
     return fail(cmd, "--emit '" + a.emit + "': expected parallel or slurm", bad_input);
   if (a.jobs < 0 || a.jobs > 1024) return fail(cmd, "--jobs must be in [1, 1024] (0: one per core)", bad_input);
-  if (a.chunk_size < 0) return fail(cmd, "--chunk-size must be at least 1", bad_input);
+  if (a.chunk_size < 0 || (a.chunk_size == 0 && a.chunk_given))
+    return fail(cmd, "--chunk-size " + std::to_string(a.chunk_size) + ": must be at least 1 (runs per command line or array task)",
+                bad_input);
   const auto t0 = std::chrono::steady_clock::now();
   Plan plan;
   try {
@@ -376,16 +379,21 @@ int cmd_sweep(const SweepArgs& a) {
   const fs::path abs = fs::absolute(dir, ec);
   if (!ec) dir = abs.lexically_normal().string();
   while (dir.size() > 1 && dir.back() == '/') dir.pop_back();
+  // One driver per folder, and the lock taken before anything is written:
+  // a second (or --emit beside a running one) would replace runs.txt,
+  // sweep.json and the case files under the running sweep.
+  fs::create_directories(dir, ec);
+  const int lock = ::open((dir + "/sweep.lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (lock < 0) return fail(cmd, "cannot create " + dir + "/sweep.lock: " + std::strerror(errno), io_error);
+  if (::flock(lock, LOCK_EX | LOCK_NB) != 0)
+    return fail(cmd, "another slidelink sweep is running in " + dir + " (" + dir + "/sweep.lock is locked; nothing written)",
+                io_error);
   try {
     write_plan(dir, plan);
     if (a.emit != "") return emit(a, plan, dir);
   } catch (const std::exception& e) {
     return fail(cmd, e.what(), io_error);
   }
-  // One local driver per folder: a second would run the same runs beside it.
-  const int lock = ::open((dir + "/sweep.lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (lock < 0 || ::flock(lock, LOCK_EX | LOCK_NB) != 0)
-    return fail(cmd, "another slidelink sweep is running in " + dir + " (" + dir + "/sweep.lock is locked)", io_error);
   const int jobs = a.jobs > 0 ? a.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::vector<std::size_t> todo;
   for (std::size_t i = 0; i < plan.runs.size(); ++i)
@@ -600,10 +608,14 @@ void register_sweep_commands(CLI::App& app, int& exit_code) {
       ->take_all();
   s->add_flag("--error-estimate", a->error_estimate, "each run's error estimate as well (re-runs it, ~8x the cost)");
   s->add_option("--emit", a->emit, "write command lines instead of running: parallel (DIR/parallel.txt) or slurm (DIR/sweep.sbatch)");
-  s->add_option("--chunk-size", a->chunk_size, "runs per command line or array task (default 1 for parallel, 10 for slurm)");
+  CLI::Option* chunk =
+      s->add_option("--chunk-size", a->chunk_size, "runs per command line or array task, at least 1 (default 1 for parallel, 10 for slurm)");
   s->add_option("--sbatch", a->sbatch, "an #SBATCH line for --emit slurm: --sbatch=--partition=short --sbatch=--time=10")->take_all();
   s->add_flag("-q,--quiet", a->quiet, "no progress or summary line on stderr");
-  s->callback([a, &exit_code] { exit_code = cmd_sweep(*a); });
+  s->callback([a, chunk, &exit_code] {
+    a->chunk_given = chunk->count() > 0;
+    exit_code = cmd_sweep(*a);
+  });
 
   auto r = std::make_shared<WorkerArgs>();
   CLI::App* w = app.add_subcommand("sweep-run", "runs I..J of a planned sweep (what sweep's workers, GNU parallel lines and Slurm tasks call)");

@@ -175,9 +175,9 @@ void draw_curves(ImDrawList* dl, const PlotAxes& ax, const std::vector<PlotSerie
       if (!shown(opt, s.x[j], s.y[j])) continue;
       pts.emplace_back(ax.px(s.x[j]), ax.py(s.y[j]));
     }
-    if (pts.size() >= 2)
+    if (pts.size() >= 2 && s.line)
       dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), im_col(plot_colour(s, i)), 0, plot_line_width(s, fs));
-    if (opt.markers)
+    if (opt.markers || !s.line)
       for (const ImVec2& p : pts) dl->AddCircleFilled(p, std::max(2.5f, 0.22f * fs), im_col(plot_colour(s, i)));
   }
   dl->PopClipRect();
@@ -242,8 +242,11 @@ void draw_legend(ImDrawList* dl, PlotAxes& ax, const std::vector<PlotSeries>& se
   dl->AddRect(p0, p2, IM_COL32(160, 160, 160, 255));
   for (std::size_t i = 0; i < series.size(); ++i) {
     const float y = p0.y + pad + row * (static_cast<float>(i) + 0.5f) - 0.1f * fs;
-    dl->AddLine(ImVec2(p0.x + pad, y), ImVec2(p0.x + pad + line, y), im_col(plot_colour(series[i], i)),
-                std::min(plot_line_width(series[i], fs), 0.5f * fs));
+    if (series[i].line)
+      dl->AddLine(ImVec2(p0.x + pad, y), ImVec2(p0.x + pad + line, y), im_col(plot_colour(series[i], i)),
+                  std::min(plot_line_width(series[i], fs), 0.5f * fs));
+    else
+      dl->AddCircleFilled(ImVec2(p0.x + pad + 0.5f * line, y), std::max(2.5f, 0.22f * fs), im_col(plot_colour(series[i], i)));
     dl->AddText(font, fs, ImVec2(p0.x + 2 * pad + line, y - 0.55f * fs), kInk, series[i].label.c_str());
   }
 }

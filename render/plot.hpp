@@ -17,6 +17,7 @@ struct PlotSeries {
   std::vector<double> y;  // tip deflection [mm]
   Rgba colour{0, 0, 0, 0};  // alpha 0: series_colour(index)
   float width = 0.0f;       // line width [px]; 0: the default for the font size
+  bool line = true;         // false: markers only (plot-sweep's failed runs), whatever PlotOptions::markers
 };
 
 struct PlotOptions {

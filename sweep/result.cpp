@@ -16,6 +16,23 @@
 
 namespace slidelink::sweep {
 
+std::array<unsigned char, 3> group_colour(std::size_t i, std::size_t n) {
+  const double h = 6.0 * static_cast<double>(i) / static_cast<double>(std::max<std::size_t>(n, 1));
+  const double v = i % 2 ? 0.62 : 0.88, sat = 0.80;  // neighbours in hue differ in lightness too
+  const double c = v * sat, x = c * (1 - std::abs(std::fmod(h, 2.0) - 1)), m = v - c;
+  double r = 0, g = 0, b = 0;
+  switch (static_cast<int>(h) % 6) {
+    case 0: r = c, g = x; break;
+    case 1: r = x, g = c; break;
+    case 2: g = c, b = x; break;
+    case 3: g = x, b = c; break;
+    case 4: r = x, b = c; break;
+    default: r = c, b = x; break;
+  }
+  auto byte = [&](double u) { return static_cast<unsigned char>(std::lround(255.0 * (u + m))); };
+  return {byte(r), byte(g), byte(b)};
+}
+
 using json = nlohmann::json;
 namespace fs = std::filesystem;
 

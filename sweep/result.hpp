@@ -5,6 +5,7 @@
 // writes the same files and the same summary.
 
 #include <nlohmann/json.hpp>
+#include <array>
 #include <cmath>
 #include <optional>
 #include <string>
@@ -14,6 +15,13 @@
 #include "sweep/spec.hpp"
 
 namespace slidelink::sweep {
+
+// plot-sweep's colour of group i of n when there are more groups than the
+// plot's 8 series colours: hues spread evenly, alternately darker, so no two
+// groups share one (RGB).
+std::array<unsigned char, 3> group_colour(std::size_t i, std::size_t n);
+// The colour plot-sweep marks failed runs in (near black: no group's).
+inline constexpr std::array<unsigned char, 3> kFailedColour{30, 30, 30};
 
 // When every joint has stopped for good: the latest end of a prescribed motion
 // (cycloidal: begin + time; hold, or constant_rate at rate 0: 0). A joint that

@@ -219,6 +219,8 @@ Plan expand(json spec, const std::string& base_dir, const std::string& default_n
   const auto a = spec.find("axes");
   if (a == spec.end()) throw SpecError("axes", "required key is missing (a list of {\"key\", \"values\"})");
   if (!a->is_array()) throw SpecError("axes", "expected a list of axes, got " + type_name(*a));
+  // No axis is no sweep: the base alone is `slidelink run`'s.
+  if (a->empty()) throw SpecError("axes", "is empty: a sweep needs at least one axis {\"key\", \"values\"} (one case: slidelink run)");
   for (std::size_t i = 0; i < a->size(); ++i) {
     Axis ax = read_axis((*a)[i], "axes." + std::to_string(i));
     for (const Axis& o : plan.axes)

@@ -8,6 +8,10 @@
 # resume:   SIGTERM midway (workers killed, no half-written file), the same
 #           command again: the summary of an uninterrupted sweep, no run done twice;
 #           a worker killed mid-run: its run is "crashed", a rerun redoes only it.
+# guard:    what is refused (issue 33): --emit into a folder whose driver holds
+#           sweep.lock (nothing replaced), "axes": [] and --chunk-size 0 (the key
+#           named); plot-sweep with 10 groups and failed runs (marked, each group
+#           its own colour: test_sweep_plot).
 # parallel: the grid through GNU parallel (--emit parallel) and sweep-collect.
 # slurm:    the grid as a Slurm array job on a single-node cluster started here
 #           (munged, slurmctld, slurmd on localhost, as root), sbatch --wait.
@@ -241,6 +245,43 @@ EOF
   "$exe" sweep-collect "$work/sl" -q || fail "sweep-collect after Slurm"
   check_outputs "$work/sl"
   compare "$work/sl"
+  ;;
+guard)
+  specdir=$(cd "$(dirname "$spec")" && pwd)
+  sed "s|\"base\": \"|\"base\": \"$specdir/|" "$spec" > "$work/grid.json"
+  # A folder whose driver runs (its lock held here, as the driver holds it): --emit writes nothing.
+  "$exe" sweep "$work/grid.json" --out "$work/g" --emit parallel 2> /dev/null || fail "--emit parallel"
+  sums() { (cd "$work/g" && find . -type f ! -name sweep.lock -print0 | sort -z | xargs -0 md5sum); }
+  sums > "$work/before.txt"
+  for emit in parallel slurm; do
+    flock "$work/g/sweep.lock" "$exe" sweep "$work/grid.json" --out "$work/g" --emit $emit --set beam.elements=6 2> "$work/e.txt"
+    rc=$?
+    [ $rc = 1 ] && grep -q "another slidelink sweep is running in .*sweep.lock is locked; nothing written" "$work/e.txt" \
+      || fail "--emit $emit beside a running driver: exit $rc, $(cat "$work/e.txt")"
+    sums | diff "$work/before.txt" - > /dev/null || fail "--emit $emit beside a running driver replaced files"
+  done
+  # No axis, no sweep; a chunk of 0 runs is no chunk.
+  printf '{"base": "%s/../../cases/fig07_deploy_rotate.json", "axes": []}' "$specdir" > "$work/none.json"
+  "$exe" sweep "$work/none.json" --out "$work/none" 2> "$work/e.txt"; rc=$?
+  [ $rc = 2 ] && grep -q "axes: is empty" "$work/e.txt" && [ ! -e "$work/none" ] || fail "\"axes\": []: exit $rc, $(cat "$work/e.txt")"
+  for emit in parallel slurm; do
+    "$exe" sweep "$work/grid.json" --out "$work/c0" --emit $emit --chunk-size 0 2> "$work/e.txt"; rc=$?
+    [ $rc = 2 ] && grep -q -- "--chunk-size 0: must be at least 1" "$work/e.txt" && [ ! -e "$work/c0" ] \
+      || fail "--chunk-size 0 ($emit): exit $rc, $(cat "$work/e.txt")"
+  done
+  # plot-sweep: 10 end masses (groups), 3 step limits on x of which the first fails every run.
+  printf '{"base": "%s/../../cases/fig07_deploy_rotate.json", "axes": [
+    {"key": "solver.max_steps", "values": [3, 100000, 200000]},
+    {"key": "beam.end_mass", "from": 0, "to": 9, "count": 10}]}' "$specdir" > "$work/ten.json"
+  "$exe" sweep "$work/ten.json" --out "$work/ten" --set duration=0.2 -q 2> "$work/e.txt"; rc=$?
+  [ $rc = 3 ] || fail "the 10-group sweep with failing runs: exit $rc, $(cat "$work/e.txt")"
+  [ "$(rows "$work/ten/summary.csv" ',failed,')" = 10 ] || fail "expected 10 failed runs: $(cat "$work/ten/summary.csv")"
+  if "$exe" --help | grep -q plot-sweep; then
+    "$exe" plot-sweep "$work/ten" --x solver.max_steps --y peak_abs_tip_m --group beam.end_mass --png "$work/ten.png" 2> "$work/p.txt" \
+      || fail "plot-sweep of 10 groups: $(cat "$work/p.txt")"
+    grep -q "10 failed runs marked at the bottom of the plot" "$work/p.txt" || fail "failed runs not marked: $(cat "$work/p.txt")"
+    [ "$(head -c 8 "$work/ten.png" | od -An -tx1 | tr -d ' \n')" = 89504e470d0a1a0a ] || fail "plot-sweep wrote no PNG"
+  fi
   ;;
 *) fail "unknown mode $mode" ;;
 esac
