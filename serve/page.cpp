@@ -13,12 +13,25 @@ html, body { margin: 0; height: 100%; background: #16191f; color: #c8ccd4; font:
 #view { outline: none; overflow: hidden; }
 #screen { display: block; width: 100%; height: 100%; pointer-events: none; user-select: none; }
 #bar { position: fixed; left: 0; right: 0; bottom: 0; height: 24px; line-height: 24px; padding: 0 8px;
-       background: #1e222a; white-space: nowrap; overflow: hidden; }
-#bar a { color: #4fd1c5; margin-left: 10px; }
-#info { color: #8a909c; }
+       background: #1e222a; white-space: nowrap; overflow: hidden; display: flex; gap: 14px; }
+#bar a { color: #4fd1c5; margin-left: 6px; }
+#info { color: #8a909c; flex: none; }
+/* Newest recording first: the oldest are the ones cut at the right edge, and "all" lists them. */
+#downloads { flex: 1 1 auto; overflow: hidden; }
+#downloads .rec { margin-right: 14px; }
+#all { flex: none; color: #4fd1c5; background: none; border: 0; font: inherit; cursor: pointer; display: none; }
+#list { position: fixed; right: 0; bottom: 24px; max-height: 50vh; overflow: auto; background: #1e222a; padding: 6px 10px;
+        display: none; line-height: 20px; }
+#list a { color: #4fd1c5; margin-left: 6px; }
+#dead { position: fixed; left: 0; right: 0; top: 0; bottom: 24px; display: none; align-items: center; justify-content: center;
+        background: rgba(10, 12, 16, 0.72); color: #ff8a80; font: bold 20px sans-serif; text-align: center; pointer-events: none; }
+#bar.dead { background: #5c1d1d; }
+#bar.dead #info { color: #ffd0cc; }
 </style></head>
 <body><div id="view" tabindex="0"><canvas id="screen"></canvas></div>
-<div id="bar"><span id="info">connecting</span><span id="downloads"></span></div>
+<div id="dead"></div>
+<div id="list"></div>
+<div id="bar"><span id="info">connecting</span><span id="downloads"></span><button id="all"></button></div>
 <script>
 "use strict";
 const BAR = 24, MAXW = 1920, MAXH = 1080;
@@ -27,6 +40,20 @@ const screen = document.getElementById("screen");  // the newest frame
 // No alpha: the frames are opaque, and the compositor need not blend them.
 const ctx = screen.getContext("2d", { alpha: false });
 const info = document.getElementById("info"), downloads = document.getElementById("downloads");
+const all = document.getElementById("all"), list = document.getElementById("list"), dead = document.getElementById("dead");
+const bar = document.getElementById("bar");
+all.addEventListener("click", () => { list.style.display = list.style.display === "block" ? "none" : "block"; });
+// A server that does not answer: said over the picture, which is only the last frame it sent.
+function connection(ok, why) {
+  S.dead = !ok;
+  bar.classList.toggle("dead", !ok);
+  dead.style.display = ok ? "none" : "flex";
+  screen.style.filter = ok ? "" : "grayscale(1) brightness(0.6)";
+  if (!ok) {
+    dead.textContent = "slidelink serve is not answering (" + why + "): the picture is its last frame, not live. Retrying...";
+    info.textContent = "disconnected, retrying";
+  }
+}
 const S = window.slidelink = { seq: 0, ack: -1, inputSeq: 0, sentAt: new Map(), latencies: [], unchanged: 0,
                                frames: 0, time: NaN, run: 0, records: 0, status: null, frameLog: [], failed: "",
                                postErrors: 0, rejected: 0 };
@@ -113,14 +140,23 @@ async function refreshStatus() {
     const r = await fetch("status", { cache: "no-store" });
     if (r.status !== 200) return;
     S.status = await r.json();
-    downloads.textContent = "";
-    for (const rec of S.status.records) {
+    // One group per recording, newest first, in the bar; every one in the list "all" opens.
+    const group = rec => {
+      const g = document.createElement("span");
+      g.className = "rec"; g.textContent = rec.name;
       for (const kind of ["csv", "mp4", "json"]) {
         const a = document.createElement("a");
-        a.href = "download?id=" + rec.id + "&kind=" + kind; a.download = rec.files[kind]; a.textContent = rec.files[kind];
-        downloads.appendChild(a);
+        a.href = "download?id=" + rec.id + "&kind=" + kind; a.download = rec.files[kind]; a.textContent = kind;
+        a.title = rec.files[kind] + " (also in " + rec.dir + ")";
+        g.appendChild(a);
       }
-    }
+      return g;
+    };
+    const recs = [...S.status.records].reverse();
+    downloads.replaceChildren(...recs.map(group));
+    list.replaceChildren(...recs.map(rec => { const d = document.createElement("div"); d.appendChild(group(rec)); return d; }));
+    all.textContent = "all " + recs.length + " recordings";
+    all.style.display = recs.length > 1 ? "inline" : "none";
   } catch (e) {}
 }
 
@@ -176,7 +212,8 @@ async function frames() {
   for (;;) {
     const r = await pending;
     const head = performance.now();
-    if (!r) { info.textContent = "disconnected, retrying"; await sleep(1000); pending = poll(); continue; }
+    if (!r) { connection(false, "no answer"); await sleep(1000); pending = poll(); continue; }
+    if (S.dead) connection(true);
     if (r.status === 403) return fail("the server refused the token (reload with the URL it printed)");
     const input = +r.headers.get("X-Input");
     const now0 = performance.now();
@@ -186,7 +223,10 @@ async function frames() {
       pending = poll();
       continue;
     }
-    if (r.status !== 200) { await sleep(500); pending = poll(); continue; }
+    if (r.status !== 200) {
+      if (r.status >= 500 || r.status === 0) connection(false, "status " + r.status);
+      await sleep(500); pending = poll(); continue;
+    }
     const tiles = r.headers.get("Content-Type") === "application/x-slidelink-tiles";
     let body;
     try { body = await (tiles ? r.arrayBuffer() : r.blob()); } catch (e) { pending = poll(); continue; }

@@ -1,9 +1,11 @@
 #include "serve/panel.hpp"
 
 #include <imgui.h>
+#include <imgui_internal.h>  // the text of the field being edited (GetInputTextState)
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 #include "core/integrator.hpp"
 #include "core/model.hpp"
@@ -17,6 +19,7 @@ using Ptr = json::json_pointer;
 
 const ImVec4 kErrorColour(1.0f, 0.45f, 0.42f, 1.0f);
 const ImVec4 kDimColour(0.62f, 0.65f, 0.72f, 1.0f);
+constexpr std::size_t kRecordsListed = 3;  // recordings named in the panel's footer (all are in the page's bar)
 
 double number_at(const json& j, const std::string& ptr, double fallback) {
   const Ptr p(ptr);
@@ -38,10 +41,29 @@ struct Editor {
   PanelState& s;
   PanelActions& act;
 
+  // An edit's first change: the value it started from, to go back to when it is refused.
+  void begin_edit(const std::string& key, bool changed) {
+    if (!changed || s.pending.count(key)) return;
+    s.pending.insert(key);
+    const Ptr p(key);
+    s.before[key] = s.draft.contains(p) ? s.draft[p] : json();
+  }
   void commit_if(const std::string& key, bool changed) {
-    if (changed) s.pending.insert(key);
+    begin_edit(key, changed);
     if (s.pending.count(key) && !ImGui::IsItemActive()) {
       s.pending.erase(key);
+      json old = std::move(s.before[key]);
+      s.before.erase(key);
+      if (s.invalid.erase(key)) {  // "1e999": the last finite prefix (1e+99) is not what was typed
+        std::string dotted = key.substr(1);
+        std::replace(dotted.begin(), dotted.end(), '/', '.');
+        s.input_error = dotted + ": the number typed is beyond a double (not run)";
+        const Ptr p(key);
+        if (!old.is_null()) s.draft[p] = old;
+        else if (s.draft.contains(p.parent_pointer())) s.draft[p.parent_pointer()].erase(p.back());
+        return;
+      }
+      s.input_error.clear();
       act.rerun = true;
     }
   }
@@ -50,14 +72,27 @@ struct Editor {
     double v = number_at(s.draft, ptr, fallback);
     ImGui::SetNextItemWidth(-ImGui::GetFontSize() * 7.5f);
     const bool changed = ImGui::InputDouble(label, &v, step, 10 * step, fmt);
-    if (changed && std::isfinite(v)) s.draft[Ptr(ptr)] = v;
-    commit_if(ptr, changed);
+    // The text as typed, while it is typed: ImGui keeps the last value that parsed ("1e99" of "1e999").
+    bool overflow = false;
+    if (ImGui::IsItemActive()) {
+      if (const ImGuiInputTextState* t = ImGui::GetInputTextState(ImGui::GetItemID())) {
+        char buf[96];
+        ImTextStrToUtf8(buf, sizeof buf, t->TextW.Data, t->TextW.Data + t->CurLenW);
+        overflow = buf[0] && std::isinf(std::strtod(buf, nullptr));
+        if (overflow) s.invalid.insert(ptr);
+        else if (changed) s.invalid.erase(ptr);
+      }
+    }
+    begin_edit(ptr, changed || overflow);
+    if (changed && std::isfinite(v) && !s.invalid.count(ptr)) s.draft[Ptr(ptr)] = v;
+    commit_if(ptr, changed || overflow);
   }
   void integer(const char* label, const std::string& ptr, int fallback) {
     const double d = number_at(s.draft, ptr, fallback);
     int v = std::abs(d) < 1e9 ? static_cast<int>(d) : fallback;
     ImGui::SetNextItemWidth(-ImGui::GetFontSize() * 7.5f);
     const bool changed = ImGui::InputInt(label, &v, 1, 4);
+    begin_edit(ptr, changed);
     if (changed) s.draft[Ptr(ptr)] = v;
     commit_if(ptr, changed);
   }
@@ -140,7 +175,46 @@ void heading(const char* text) {
   ImGui::Separator();
 }
 
+// Leaves of a case by dotted key, for describe_edit.
+void leaves(const json& j, const std::string& at, std::map<std::string, json>& out) {
+  if (j.is_object()) {
+    for (const auto& [k, v] : j.items())
+      if (!(at.empty() && (k == "description" || k == "name"))) leaves(v, at.empty() ? k : at + "." + k, out);
+  } else {
+    out[at] = j;
+  }
+}
+
+std::string value_text(const json& v) {
+  if (v.is_number_float()) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.6g", v.get<double>());
+    return b;
+  }
+  return v.is_string() ? v.get<std::string>() : v.dump();
+}
+
 }  // namespace
+
+std::string describe_edit(const json& original, const json& edited) {
+  std::map<std::string, json> a, b;
+  leaves(original, "", a);
+  leaves(edited, "", b);
+  std::vector<std::string> changes;
+  for (const auto& [k, v] : b) {
+    const auto it = a.find(k);
+    if (it == a.end()) changes.push_back(k + " = " + value_text(v));
+    else if (it->second != v) changes.push_back(k + " " + value_text(it->second) + " -> " + value_text(v));
+  }
+  for (const auto& [k, v] : a)
+    if (!b.count(k)) changes.push_back(k + " back to its default");
+  const std::string was = original.value("description", std::string());
+  if (changes.empty()) return was;
+  std::string d = "Edited: ";
+  for (std::size_t i = 0; i < changes.size() && i < 4; ++i) d += (i ? ", " : "") + changes[i];
+  if (changes.size() > 4) d += ", and " + std::to_string(changes.size() - 4) + " more";
+  return was.empty() ? d : d + " (from: " + was + ")";
+}
 
 float panel_width(int frame_width) {
   const float w = static_cast<float>(frame_width);
@@ -163,6 +237,22 @@ PanelActions draw_panel(PanelState& s, const PanelView& v, Layout& layout) {
   };
   const RunOutcome* shown = v.shown && v.shown->record ? v.shown : nullptr;
   const double T = shown ? shown->record->model.duration : 0.0;
+
+  // Record sits in a footer of its own below the scrolling controls: an
+  // error line or an opened tree pushed it off a short window (issue 33).
+  const ImGuiStyle& st = ImGui::GetStyle();
+  const float line = ImGui::GetTextLineHeightWithSpacing(), frame = ImGui::GetFrameHeightWithSpacing();
+  const int listed = static_cast<int>(std::min<std::size_t>(v.records.size(), kRecordsListed));
+  float footer = 2 * st.ItemSpacing.y + line + st.ItemSpacing.y + frame;  // heading, separator, button
+  if (v.recording) footer += frame;
+  const float wrap = ImGui::GetContentRegionAvail().x;
+  if (!v.record_error.empty()) footer += ImGui::CalcTextSize(v.record_error.c_str(), nullptr, false, wrap).y + st.ItemSpacing.y;
+  const std::string saved = "saved in " + v.out_dir + "; download in the bar below";
+  if (listed) {
+    footer += ImGui::CalcTextSize(saved.c_str(), nullptr, false, wrap).y + st.ItemSpacing.y;
+    footer += line * static_cast<float>(listed + (v.records.size() > kRecordsListed ? 1 : 0));
+  }
+  ImGui::BeginChild("##controls", ImVec2(0, -footer), false);
 
   // The run: progress while a rerun goes, the loader's or solver's message when it failed.
   if (v.running) {
@@ -188,9 +278,10 @@ PanelActions draw_panel(PanelState& s, const PanelView& v, Layout& layout) {
     ImGui::TextColored(kDimColour, "no run yet");
   }
   mark("run_status");
-  if (!v.error.empty()) {
+  const std::string& error = !s.input_error.empty() ? s.input_error : v.error;
+  if (!error.empty()) {
     ImGui::PushStyleColor(ImGuiCol_Text, kErrorColour);
-    ImGui::TextWrapped("%s", v.error.c_str());
+    ImGui::TextWrapped("%s", error.c_str());
     ImGui::PopStyleColor();
     mark("error");
   }
@@ -206,8 +297,15 @@ PanelActions draw_panel(PanelState& s, const PanelView& v, Layout& layout) {
   ImGui::SameLine();
   ImGui::Checkbox("loop", &s.loop);
   float tf = static_cast<float>(s.t);
+  // The time of the frame shown (the nearest sample), as the overlay says it, not the slider's own value.
+  char tfmt[48] = "t = %.3f s";
+  if (shown) {
+    const auto& r = *shown->record;
+    const double k = std::clamp(std::round(s.t / r.interval), 0.0, static_cast<double>(r.frames.size() - 1));
+    std::snprintf(tfmt, sizeof tfmt, "t = %.3f s", r.frames[static_cast<std::size_t>(k)].t);
+  }
   ImGui::SetNextItemWidth(-FLT_MIN);
-  if (ImGui::SliderFloat("##time", &tf, 0.0f, static_cast<float>(std::max(T, 1e-9)), "t = %.3f s")) s.t = tf;
+  if (ImGui::SliderFloat("##time", &tf, 0.0f, static_cast<float>(std::max(T, 1e-9)), tfmt)) s.t = tf;
   s.scrubbing = ImGui::IsItemActive();
   mark("time");
   ImGui::SetNextItemWidth(-ImGui::GetFontSize() * 7.5f);
@@ -272,6 +370,8 @@ PanelActions draw_panel(PanelState& s, const PanelView& v, Layout& layout) {
     ImGui::TreePop();
   }
 
+  ImGui::EndChild();
+
   heading("Record");
   ImGui::BeginDisabled(!shown || v.recording);
   if (ImGui::Button("Record CSV, MP4 and case")) act.record = true;
@@ -284,8 +384,13 @@ PanelActions draw_panel(PanelState& s, const PanelView& v, Layout& layout) {
     ImGui::PopStyleColor();
   }
   if (!v.records.empty()) {
-    ImGui::TextColored(kDimColour, "in %s (download below the picture):", v.out_dir.c_str());
-    for (const std::string& r : v.records) ImGui::BulletText("%s .csv .mp4 .json", r.c_str());
+    // Newest first, a few of them: every one is in the page's bar below the picture.
+    ImGui::PushTextWrapPos(0.0f);
+    ImGui::TextColored(kDimColour, "%s", saved.c_str());
+    ImGui::PopTextWrapPos();
+    for (int i = 0; i < listed; ++i) ImGui::BulletText("%s .csv .mp4 .json", v.records[v.records.size() - 1 - static_cast<std::size_t>(i)].c_str());
+    if (v.records.size() > kRecordsListed) ImGui::TextColored(kDimColour, "and %zu before", v.records.size() - kRecordsListed);
+    mark("records");
   }
   ImGui::End();
   ImGui::PopStyleVar();

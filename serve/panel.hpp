@@ -38,6 +38,9 @@ struct PanelState {         // what the controls edit
   bool auto_magnify = true, trace = true;
   float magnify = 10.0f;
   std::set<std::string> pending;  // edited widgets not yet committed (a typed value before Enter)
+  std::map<std::string, nlohmann::json> before;  // their values when the edit began
+  std::set<std::string> invalid;  // of those, the ones whose typed text is not a finite number
+  std::string input_error;        // why the last commit was refused (shown until the next one)
 };
 
 struct PanelView {          // what the controls show
@@ -64,6 +67,12 @@ struct PanelActions {
 
 // Widget rectangles {x0, y0, x1, y1} in frame pixels by name (GET /status), for automation.
 using Layout = std::map<std::string, std::array<float, 4>>;
+
+// The description of a case edited in the panel: what changed from
+// `original` ("joints.slide.rate 0.3 -> 0.4"), then the original's; the
+// original's own when nothing did. The overlay, the MP4 and the recorded case
+// say it, not the paper's caption of a case no longer shown.
+std::string describe_edit(const nlohmann::json& original, const nlohmann::json& edited);
 
 // Width of the controls window for a frame width. [px]
 float panel_width(int frame_width);

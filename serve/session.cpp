@@ -91,7 +91,8 @@ std::shared_ptr<RunOutcome> run_case(const json& j, const std::string& name, std
     }));
     out->wall_ms = 1e3 * seconds(Clock::now() - t0);
     if (!rec->ok || rec->frames.empty()) {
-      out->error = "numerical failure: " + rec->failure;
+      // The solver's message already says what failed ("numerical failure (...)"): not said twice.
+      out->error = rec->failure.rfind("numerical failure", 0) == 0 ? rec->failure : "numerical failure: " + rec->failure;
       return out;
     }
     for (std::size_t k = 0; k < rec->frames.size(); ++k) {
@@ -174,6 +175,7 @@ struct Recording {
 struct Session::Impl {
   SessionOptions opt;
   std::string name;
+  json original;  // the case as loaded, for describe_edit
 
   // Shared between the HTTP handlers, the render thread and the run thread.
   mutable std::mutex mu;
@@ -225,6 +227,7 @@ struct Session::Impl {
 
   Impl(json j, std::string n, SessionOptions o) : opt(std::move(o)), name(std::move(n)) {
     ps.draft = j;
+    original = j;
     encoder = std::make_unique<FrameEncoder>(opt.codec, opt.jpeg_quality);
     whole_encoder = std::make_unique<FrameEncoder>(opt.codec, opt.jpeg_quality);
     run_job = std::move(j);
@@ -295,6 +298,8 @@ struct Session::Impl {
   }
 
   void submit(json j) {  // under mu
+    // The case as run says how it was edited (overlay, MP4, recorded case), not the original's caption.
+    if (j != original) j["description"] = describe_edit(original, j);
     run_job = std::move(j);
     cancel_run = true;  // the run under way, if any, is superseded
     wake_run.notify_all();
@@ -424,7 +429,9 @@ struct Session::Impl {
           if (p->cancel.load(std::memory_order_relaxed)) throw Superseded{};
           p->sim_progress = s.t / m.duration;
         }));
-        if (!p->frames->ok) p->error = "numerical failure: " + p->frames->failure;
+        if (!p->frames->ok)
+          p->error = p->frames->failure.rfind("numerical failure", 0) == 0 ? p->frames->failure
+                                                                           : "numerical failure: " + p->frames->failure;
       } catch (const Superseded&) {
         p->error = "cancelled";
       } catch (const std::exception& e) {
@@ -515,6 +522,7 @@ struct Session::Impl {
     s["draft"] = ps.draft;
     s["error"] = !run_error.empty() ? run_error : scene_error;
     s["record_error"] = record_error;
+    s["input_error"] = ps.input_error;
     s["recording"] = job != nullptr;
     s["cursor"] = cursor;
     if (shown && shown->record) {

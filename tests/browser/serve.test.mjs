@@ -174,33 +174,51 @@ try {
     for (let i = 0; i < 100; i++) { const l = (await status()).layout; if (pred(l)) return l; await sleep(50); }
     throw new Error("the panel's layout did not change: " + what);
   };
-  const rec0 = await layout("record");
+  // Record is in the panel's footer (issue 33): it stays put and in the frame whatever opens above it.
+  const inFrame = r => r && r[1] >= 0 && r[3] <= H && r[0] >= 0 && r[2] <= W;
+  const rec0 = await layout("record"), rr0 = await layout("rerun");
   await page.mouse.click(...centre(await layout("solver")));
   await acked();
-  const opened = await waitLayout(l => l.record[1] > rec0[1] + 20, "solver opened");
+  const opened = await waitLayout(l => l.rerun[1] > rr0[1] + 20, "solver opened");
+  check(inFrame(opened.record) && Math.abs(opened.record[1] - rec0[1]) < 1,
+        `the solver tree open, Record stays in the frame (y ${opened.record[1].toFixed(0)}..${opened.record[3].toFixed(0)} of ${H})`);
   const seqWheel = (await S()).seq;
   await page.mouse.move(...centre(opened.solver));
   await page.mouse.wheel({ deltaY: 300 });
   await acked();
-  const scrolled = await waitLayout(l => l.record[1] < opened.record[1] - 20, "scrolled by the wheel");
-  check(scrolled.record[1] < opened.record[1] - 20 && (await S()).seq > seqWheel,
-        `the wheel scrolls the panel (Record from y ${opened.record[1].toFixed(0)} to ${scrolled.record[1].toFixed(0)} px, a new frame)`);
+  const scrolled = await waitLayout(l => l.rerun[1] < opened.rerun[1] - 20, "scrolled by the wheel");
+  check(scrolled.rerun[1] < opened.rerun[1] - 20 && (await S()).seq > seqWheel,
+        `the wheel scrolls the panel (Rerun from y ${opened.rerun[1].toFixed(0)} to ${scrolled.rerun[1].toFixed(0)} px, a new frame)`);
   await page.mouse.wheel({ deltaY: -300 });
   await acked();
-  const back = await waitLayout(l => Math.abs(l.record[1] - opened.record[1]) < 1, "scrolled back");
+  const back = await waitLayout(l => Math.abs(l.rerun[1] - opened.rerun[1]) < 1, "scrolled back");
   await page.mouse.click(...centre(back.solver));  // closed again: the panel as it was
   await acked();
-  await waitLayout(l => Math.abs(l.record[1] - rec0[1]) < 1, "solver closed");
+  await waitLayout(l => Math.abs(l.rerun[1] - rr0[1]) < 1, "solver closed");
 
   // --- change the end mass in the panel by mouse and keyboard: a rerun, a different trace
   const st0 = await status();
   const em = st0.layout.end_mass;
   await page.mouse.click(em[0] + 30, centre(em)[1]);  // the text field: ImGui selects its text
   await page.keyboard.type("2");
+  await acked();
+  // Enter to the new run's first frame on the page, against the run's own time (the target: + 60 ms at n = 4).
+  await page.evaluate(() => { window.slidelink.enterAt = performance.now(); window.slidelink.newRunAt = 0;
+                              const r0 = window.slidelink.run;
+                              window.slidelink.watchRun = setInterval(() => { if (window.slidelink.run !== r0 && !window.slidelink.newRunAt)
+                                window.slidelink.newRunAt = window.slidelink.frameLog[window.slidelink.frameLog.length - 1].at; }, 1); });
   await page.keyboard.press("Enter");
   await page.waitForFunction(run => window.slidelink.status && window.slidelink.status.shown &&
                                     window.slidelink.status.shown.run > run, { timeout: 60000 }, st0.shown.run);
+  await page.waitForFunction(() => window.slidelink.newRunAt > 0, { timeout: 10000 });
   const st1 = await status();
+  {
+    const ms = await page.evaluate(() => { clearInterval(window.slidelink.watchRun); return window.slidelink.newRunAt - window.slidelink.enterAt; });
+    results.rerun_latency = { enter_to_first_frame_ms: +ms.toFixed(1), run_ms: +st1.shown.wall_ms.toFixed(1),
+                              over_run_ms: +(ms - st1.shown.wall_ms).toFixed(1), target_over_run_ms: 60 };
+    console.log(`     Enter to the new run's first frame: ${ms.toFixed(1)} ms for a ${st1.shown.wall_ms.toFixed(1)} ms run ` +
+                `(+${(ms - st1.shown.wall_ms).toFixed(1)} ms; target +60)`);
+  }
   check(st1.shown.end_mass === 2, `the end mass typed in the panel reran the case (end mass ${st1.shown.end_mass} kg)`);
   check(st1.shown.tip_peak_mm !== st0.shown.tip_peak_mm && st1.shown.tip_end_mm !== st0.shown.tip_end_mm,
         `the tip deflection trace changed (peak ${st0.shown.tip_peak_mm.toFixed(3)} -> ${st1.shown.tip_peak_mm.toFixed(3)} mm)`);
@@ -216,7 +234,33 @@ try {
   check(/beam\.end_mass/.test(st2.error) && st2.shown.run === st1.shown.run,
         `an invalid end mass shows the loader's message (${st2.error}) and keeps run ${st1.shown.run}`);
   await page.screenshot({ path: path.join(artifacts, "serve_invalid_value.png") });
-  await page.mouse.click(em[0] + 30, centre(em)[1]);
+  {  // the error showing and the solver tree open: Record still in the frame (it fell below the fold, issue 33)
+    await page.mouse.click(...centre((await status()).layout.solver));
+    await acked();
+    const l = await waitLayout(l => l.error && l.rerun[1] > st2.layout.rerun[1] + 20, "solver opened under the error");
+    check(inFrame(l.record), `an error showing and the solver open: Record in the ${W}x${H} frame (y ${l.record[1].toFixed(0)}..${l.record[3].toFixed(0)})`);
+    await page.screenshot({ path: path.join(artifacts, "serve_error_solver_open.png") });
+    await page.mouse.click(...centre(l.solver));
+    await acked();
+    await waitLayout(l2 => Math.abs(l2.rerun[1] - st2.layout.rerun[1]) < 1, "solver closed");
+  }
+  {  // a number beyond a double is refused as typed, not committed as its last finite prefix (1e+99)
+    const now = await status(), runs = now.runs, emNow = now.layout.end_mass;  // the error line moved it down
+    await page.mouse.click(emNow[0] + 30, centre(emNow)[1]);
+    await page.keyboard.type("1e999");
+    await page.keyboard.press("Enter");
+    let s3 = await status();
+    for (let i = 0; i < 100 && !/beyond a double/.test(s3.input_error || ""); i++) await sleep(50), (s3 = await status());
+    check(/^beam\.end_mass: the number typed is beyond a double/.test(s3.input_error || ""), `1e999 typed is refused (${s3.input_error})`);
+    await sleep(300);
+    s3 = await status();
+    check(s3.runs === runs && s3.draft.beam.end_mass === now.draft.beam.end_mass,
+          `and not run, the value before it kept (runs ${runs} -> ${s3.runs}, end mass ${s3.draft.beam.end_mass})`);
+  }
+  {
+    const e = (await status()).layout.end_mass;
+    await page.mouse.click(e[0] + 30, centre(e)[1]);
+  }
   await page.keyboard.type("2");
   await page.keyboard.press("Enter");
   await sleep(300);
@@ -253,6 +297,26 @@ try {
   check(Buffer.compare(csv, fs.readFileSync(rerunCsv)) === 0,
         `the downloaded CSV (${csv.length} bytes) equals 'slidelink run' of the saved case, byte for byte`);
   check(JSON.parse(fs.readFileSync(saved, "utf8")).beam.end_mass === 2, "the saved case has the edited end mass");
+  {
+    const d = JSON.parse(fs.readFileSync(saved, "utf8")).description;
+    check(/^Edited: beam\.end_mass 0 -> 2/.test(d), `the saved case says how it was edited: ${d}`);
+  }
+  {  // a second recording: the newest's links first in the bar, inside the window (issue 33)
+    await page.mouse.click(...centre(await layout("record")));
+    await page.waitForFunction(() => window.slidelink.records >= 2, { timeout: 120000 });
+    await page.waitForFunction(() => document.querySelectorAll("#downloads a").length >= 6, { timeout: 10000 });
+    const r = await page.evaluate(() => {
+      const a = document.querySelector("#downloads a[href*='kind=mp4']"), b = a.getBoundingClientRect();
+      return { name: a.download, x0: b.left, x1: b.right, y0: b.top, y1: b.bottom, w: innerWidth, h: innerHeight,
+               all: document.getElementById("all").textContent };
+    });
+    const st = await status(), newest = st.records[st.records.length - 1].files.mp4;
+    check(r.name === newest && r.x0 >= 0 && r.x1 <= r.w && r.y0 >= 0 && r.y1 <= r.h,
+          `the newest recording's link (${r.name}) is in the window (x ${r.x0.toFixed(0)}..${r.x1.toFixed(0)} of ${r.w}), ${r.all}`);
+    const l = await layout("record");
+    check(inFrame(l) && inFrame((await status()).layout.records), "Record and the recordings' names in the frame after two recordings");
+    await page.screenshot({ path: path.join(artifacts, "serve_two_recordings.png") });
+  }
   check(Buffer.compare(csv, fs.readFileSync(path.join(outDir, csvName))) === 0, `the same CSV is in --out (${csvName})`);
   const mp4 = fs.readFileSync(path.join(dl, mp4Name));
   check(mp4.length > 10000 && mp4.subarray(4, 8).toString() === "ftyp", `an MP4 (${mp4.length} bytes)`);
@@ -312,6 +376,13 @@ try {
                    cpu_percent: +((100 * (cpu1 - cpu0)) / ((wall1 - wall0) / 1000)).toFixed(2) };
   check(results.idle.renders === 0 && results.idle.encodes === 0, `idle for 2.5 s with the page open: ${results.idle.renders} renders`);
   check(results.idle.cpu_percent < 1.0, `idle CPU ${results.idle.cpu_percent}% of a core`);
+  {  // a server that stops: the page says so over the last frame (a small grey line did, issue 33)
+    server.kill("SIGTERM");
+    const shown = await page.waitForFunction(() => window.slidelink.dead === true &&
+      getComputedStyle(document.getElementById("dead")).display !== "none", { timeout: 8000 }).then(() => true, () => false);
+    check(shown, "a stopped server: the page covers the last frame with 'not answering'");
+    await page.screenshot({ path: path.join(artifacts, "serve_server_gone.png") });
+  }
   await page.close();
 } catch (e) {
   check(false, "exception: " + (e.stack || e));
