@@ -181,6 +181,22 @@ class GuardedServer : public httplib::Server {
     while ((r = ::poll(&p, 1, static_cast<int>(1000 * keep_alive_timeout_sec_))) < 0 && errno == EINTR) {}
     return r > 0;
   }
+  // After an answer with a body left unread (413): closing at once would
+  // reset the connection and the client could lose the answer. Our side is
+  // shut, and what the client still sends is read and dropped for a moment
+  // (at most 250 ms, 4 MB) so that it reads the answer first.
+  static void linger(int fd) {
+    ::shutdown(fd, SHUT_WR);
+    const auto end = Clock::now() + std::chrono::milliseconds(250);
+    char buf[16384];
+    for (std::size_t got = 0; got < (4u << 20) && Clock::now() < end;) {
+      pollfd p{fd, POLLIN, 0};
+      if (::poll(&p, 1, 50) <= 0) continue;
+      const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
+      if (n <= 0) break;
+      got += static_cast<std::size_t>(n);
+    }
+  }
   // Replaces httplib's loop over one connection's requests (the same steps,
   // with DeadlineStream and the cap).
   bool process_and_close_socket(socket_t sock) override {
@@ -210,6 +226,7 @@ class GuardedServer : public httplib::Server {
       }
       tl_conn = nullptr;
       leave(c);
+      if (c.close_after) linger(sock);
     }
     ::shutdown(sock, SHUT_RDWR);
     ::close(sock);

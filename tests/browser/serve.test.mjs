@@ -205,19 +205,25 @@ try {
   // Enter to the new run's first frame on the page, against the run's own time (the target: + 60 ms at n = 4).
   await page.evaluate(() => { window.slidelink.enterAt = performance.now(); window.slidelink.newRunAt = 0;
                               const r0 = window.slidelink.run;
-                              window.slidelink.watchRun = setInterval(() => { if (window.slidelink.run !== r0 && !window.slidelink.newRunAt)
-                                window.slidelink.newRunAt = window.slidelink.frameLog[window.slidelink.frameLog.length - 1].at; }, 1); });
+                              window.slidelink.watchRun = setInterval(() => { if (window.slidelink.run !== r0 && !window.slidelink.newRunAt) {
+                                const f = window.slidelink.frameLog[window.slidelink.frameLog.length - 1];
+                                window.slidelink.newRunAt = f.at; window.slidelink.newRunFrame = f; } }, 1); });
   await page.keyboard.press("Enter");
   await page.waitForFunction(run => window.slidelink.status && window.slidelink.status.shown &&
                                     window.slidelink.status.shown.run > run, { timeout: 60000 }, st0.shown.run);
   await page.waitForFunction(() => window.slidelink.newRunAt > 0, { timeout: 10000 });
   const st1 = await status();
   {
-    const ms = await page.evaluate(() => { clearInterval(window.slidelink.watchRun); return window.slidelink.newRunAt - window.slidelink.enterAt; });
+    const [ms, f] = await page.evaluate(() => { clearInterval(window.slidelink.watchRun);
+                                                return [window.slidelink.newRunAt - window.slidelink.enterAt, window.slidelink.newRunFrame]; });
+    // Where it went: Enter's press to the POST, the server's stamps (taken, awake, drawn, encoded, sent), the page's.
+    const hop = f.trace.map(v => +(v - (f.trace[0] || 0)).toFixed(1));
+    results.rerun_frame = { render_ms: f.render, encode_ms: f.encode, kb: +(f.bytes / 1024).toFixed(1), tiles: f.tiles,
+                            trace_since_event_ms: hop };
     results.rerun_latency = { enter_to_first_frame_ms: +ms.toFixed(1), run_ms: +st1.shown.wall_ms.toFixed(1),
                               over_run_ms: +(ms - st1.shown.wall_ms).toFixed(1), target_over_run_ms: 60 };
     console.log(`     Enter to the new run's first frame: ${ms.toFixed(1)} ms for a ${st1.shown.wall_ms.toFixed(1)} ms run ` +
-                `(+${(ms - st1.shown.wall_ms).toFixed(1)} ms; target +60)`);
+                `(+${(ms - st1.shown.wall_ms).toFixed(1)} ms; target +60); its frame ${JSON.stringify(results.rerun_frame)}`);
   }
   check(st1.shown.end_mass === 2, `the end mass typed in the panel reran the case (end mass ${st1.shown.end_mass} kg)`);
   check(st1.shown.tip_peak_mm !== st0.shown.tip_peak_mm && st1.shown.tip_end_mm !== st0.shown.tip_end_mm,
@@ -235,14 +241,15 @@ try {
         `an invalid end mass shows the loader's message (${st2.error}) and keeps run ${st1.shown.run}`);
   await page.screenshot({ path: path.join(artifacts, "serve_invalid_value.png") });
   {  // the error showing and the solver tree open: Record still in the frame (it fell below the fold, issue 33)
-    await page.mouse.click(...centre((await status()).layout.solver));
+    const l0 = await waitLayout(l => l.error, "the error laid out");  // a status can predate the layout's frame
+    await page.mouse.click(...centre(l0.solver));
     await acked();
-    const l = await waitLayout(l => l.error && l.rerun[1] > st2.layout.rerun[1] + 20, "solver opened under the error");
+    const l = await waitLayout(l => l.error && l.rerun[1] > l0.rerun[1] + 20, "solver opened under the error");
     check(inFrame(l.record), `an error showing and the solver open: Record in the ${W}x${H} frame (y ${l.record[1].toFixed(0)}..${l.record[3].toFixed(0)})`);
     await page.screenshot({ path: path.join(artifacts, "serve_error_solver_open.png") });
     await page.mouse.click(...centre(l.solver));
     await acked();
-    await waitLayout(l2 => Math.abs(l2.rerun[1] - st2.layout.rerun[1]) < 1, "solver closed");
+    await waitLayout(l2 => Math.abs(l2.rerun[1] - l0.rerun[1]) < 1, "solver closed");
   }
   {  // a number beyond a double is refused as typed, not committed as its last finite prefix (1e+99)
     const now = await status(), runs = now.runs, emNow = now.layout.end_mass;  // the error line moved it down

@@ -16,6 +16,7 @@
 #include "core/load.hpp"
 #include "serve/guard.hpp"
 #include "serve/input.hpp"
+#include "serve/panel.hpp"
 #include "serve/server.hpp"
 #include "serve/session.hpp"
 
@@ -272,6 +273,24 @@ TEST_CASE("what one run holds grows with its samples, and 500 s of Fig. 7 is ove
   CHECK(b500 > 100 * b4);
   CHECK(b4 < 5e6);                            // the paper's case is kept
   CHECK(b500 > SessionOptions{}.max_run_bytes);  // 100,001 samples are not (the server grew by 68 MB holding them)
+}
+
+TEST_CASE("an edited case's description says what changed, and the original's otherwise") {
+  const nlohmann::json orig = nlohmann::json::parse(R"J({"name": "fig07", "description": "v = 0.3 m/s (paper Fig. 7)",
+    "beam": {"elements": 4, "end_mass": 0.0}, "joints": {"slide": {"rate": 0.3}}, "solver": {"method": "radau"}})J");
+  CHECK(describe_edit(orig, orig) == "v = 0.3 m/s (paper Fig. 7)");
+  nlohmann::json e = orig;
+  e["joints"]["slide"]["rate"] = 0.4;
+  CHECK(describe_edit(orig, e) == "Edited: joints.slide.rate 0.3 -> 0.4 (from: v = 0.3 m/s (paper Fig. 7))");
+  e["beam"]["transition_element"] = "free_segment";
+  e["solver"].erase("method");
+  e["description"] = "ignored";
+  const std::string d = describe_edit(orig, e);
+  CHECK(d.find("beam.transition_element = free_segment") != std::string::npos);
+  CHECK(d.find("solver.method back to its default") != std::string::npos);
+  CHECK(d.find("ignored") == std::string::npos);
+  for (int i = 0; i < 6; ++i) e["beam"][std::string(1, static_cast<char>('a' + i))] = i;
+  CHECK(describe_edit(orig, e).find("more") != std::string::npos);  // bounded: the first four, then a count
 }
 
 }  // TEST_SUITE
