@@ -328,8 +328,17 @@ struct Session::Impl {
     }
   }
 
+  // A text field of the view's ImGui context is being edited (ImGui's own state, not the stale WantTextInput).
+  bool typing() const {
+    const ImGuiContext* g = ImGui::GetCurrentContext();
+    return g && g->ActiveId != 0 && g->ActiveId == g->InputTextState.ID;
+  }
+
   void ensure_canvas(int w, int h) {
     if (canvas && canvas->width() == w && canvas->height() == h) return;
+    // A new size is a new canvas and ImGui context: not while a field is being
+    // typed in, which would close it (the page scales the frame meanwhile).
+    if (canvas && typing()) return;
     canvas.reset();  // one GL context at a time for the view
     canvas = std::make_unique<Canvas>(w, h, render::font_px_for(h));
     // Only the changed tiles rasterised (docs/serve.md); SLIDELINK_SERVE_FULL_RASTER=1 draws every frame whole.
@@ -641,6 +650,8 @@ struct Session::Impl {
           snapshot = std::move(snap);
           frame_cv.notify_all();
         }
+        // A resize held back while a field was typed in (ensure_canvas): due now it is not.
+        if (canvas && (canvas->width() != w || canvas->height() != h) && !typing()) dirty = true;
         if (job) {
           record_slice(watched && (animating || had_input || settle > 0) ? 6.0 : 40.0);
           if (!job) dirty = true;  // finished: its names appear

@@ -686,4 +686,52 @@ TEST_CASE("a long run can be cancelled: it stops at once and the panel says so")
   CHECK(s.stop(SIGTERM) == 0);
 }
 
+TEST_CASE("a resize while a value is typed keeps the field open: the new size comes after Enter") {
+  TempDir tmp("resize");
+  Server s({kCase, "--out", (tmp.path / "out").string()});
+  REQUIRE(s.read_line());
+  auto c = s.client();
+  REQUIRE(c.Post("/events", s.auth(), R"({"seq": 1, "size": [1280, 720]})", "application/json")->status == 204);
+  REQUIRE(c.Get("/frame?after=0", s.auth())->status == 200);
+  json st;
+  for (int i = 0; i < 600 && !(st = s.status())["layout"].contains("end_mass"); ++i) {
+    c.Get("/frame?after=" + st["frame"].dump() + "&ack=0", s.auth());
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  REQUIRE(st["layout"].contains("end_mass"));
+  const json r = st["layout"]["end_mass"];
+  const double x = r[0].get<double>() + 30, y = 0.5 * (r[1].get<double>() + r[3].get<double>());
+  // The size frames are drawn at once the input is in (a few frame requests: the settling frames).
+  auto frame_size = [&] {
+    for (int i = 0; i < 5; ++i) {
+      c.Get("/frame?after=" + s.status()["frame"].dump() + "&ack=0", s.auth());
+      std::this_thread::sleep_for(std::chrono::milliseconds(30));
+    }
+    return s.status()["view"].dump();
+  };
+  int seq = 1;
+  auto send = [&](const std::string& evs, const std::string& size = "") {
+    const std::string body = "{\"seq\": " + std::to_string(++seq) + (size.empty() ? "" : ", \"size\": " + size) + ", \"ev\": [" + evs + "]}";
+    REQUIRE(c.Post("/events", s.auth(), body, "application/json")->status == 204);
+    std::this_thread::sleep_for(std::chrono::milliseconds(150));
+  };
+  send("[\"m\", " + std::to_string(x) + ", " + std::to_string(y) + "]");
+  send("[\"b\", 0, 1, 0]");
+  send("[\"b\", 0, 0, 0]");
+  send("[\"t\", 51]");  // "3" typed, not yet Entered
+  const int runs = s.status()["runs"];
+  send("", "[900, 600]");
+  CHECK(frame_size() == "[1280,720]");  // the field stays open at the size it was opened in
+  CHECK(s.status()["runs"] == runs);       // and nothing was committed by the resize
+  send("[\"k\", \"Enter\", 1, 0]");
+  send("[\"k\", \"Enter\", 0, 0]");
+  for (int i = 0; i < 300 && !((st = s.status()).contains("shown") && st["shown"]["end_mass"] == 3.0); ++i) {
+    c.Get("/frame?after=" + st["frame"].dump() + "&ack=0", s.auth());
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  CHECK(st["shown"]["end_mass"] == 3.0);  // the typed value, committed by Enter
+  CHECK(frame_size() == "[900,600]");   // then the new size
+  CHECK(s.stop(SIGTERM) == 0);
+}
+
 }  // TEST_SUITE
