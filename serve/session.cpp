@@ -42,12 +42,23 @@ std::int64_t epoch_us() {
 // Thrown from the run's observer when a newer edit supersedes it.
 struct Superseded {};
 
-// The frames of a run are kept for playback: their size is bounded. [doubles]
-constexpr double kMaxStoredValues = 4e7;
+}  // namespace
+
+double run_bytes(const Model& m, int record_fps) {
+  // Per kept sample: its FrameState with q on the heap, the CSV row
+  // (columns of up to ~16 characters), the charts' four floats.
+  const double columns = static_cast<double>(std::count(CsvTrace::header(), CsvTrace::header() + std::strlen(CsvTrace::header()), ',') + 1);
+  const double frame = sizeof(render::FrameState) + 8.0 * m.dofs + 32.0;
+  const double rows = std::floor(m.duration / m.output_interval) + 1;
+  const double recorded = std::floor(m.duration * record_fps) + 1;  // a recording simulates again at 1/fps
+  return rows * (frame + 16.0 * columns + 16.0) + recorded * frame;
+}
+
+namespace {
 
 // A run of `j`: the frames at the case's output interval (the CSV's rows,
 // so the CSV is `slidelink run`'s, byte for byte) with the charts' series.
-std::shared_ptr<RunOutcome> run_case(const json& j, const std::string& name, std::uint64_t gen,
+std::shared_ptr<RunOutcome> run_case(const json& j, const std::string& name, std::uint64_t gen, const SessionOptions& opt,
                                      std::atomic<double>& progress, const std::atomic<bool>& cancel) {
   auto out = std::make_shared<RunOutcome>();
   out->gen = gen;
@@ -59,10 +70,17 @@ std::shared_ptr<RunOutcome> run_case(const json& j, const std::string& name, std
       out->error = "beam.discretisation: spectral runs are not drawn (the scene draws the FE mesh)";
       return out;
     }
+    // Everything of a run stays in memory (playback, the CSV, a recording):
+    // a typed duration must not take the machine's.
     const double rows = std::floor(m.duration / m.output_interval) + 1;
-    if (rows * m.dofs > kMaxStoredValues) {
-      out->error = "output.interval: " + std::to_string(static_cast<long>(rows)) + " samples of " +
-                   std::to_string(m.dofs) + " coordinates are too many to keep for playback (raise it)";
+    const double bytes = run_bytes(m, opt.record_fps);
+    if (bytes > opt.max_run_bytes) {
+      char msg[320];
+      std::snprintf(msg, sizeof msg,
+                    "duration: %.0f samples (duration / output.interval) would hold about %.0f MB, more than serve keeps "
+                    "for one run (%.0f MB, --max-run-mb): shorten duration or raise output.interval",
+                    rows, bytes / 1e6, opt.max_run_bytes / 1e6);
+      out->error = msg;
       return out;
     }
     CsvTrace trace(m);
@@ -73,7 +91,8 @@ std::shared_ptr<RunOutcome> run_case(const json& j, const std::string& name, std
     }));
     out->wall_ms = 1e3 * seconds(Clock::now() - t0);
     if (!rec->ok || rec->frames.empty()) {
-      out->error = "numerical failure: " + rec->failure;
+      // The solver's message already says what failed ("numerical failure (...)"): not said twice.
+      out->error = rec->failure.rfind("numerical failure", 0) == 0 ? rec->failure : "numerical failure: " + rec->failure;
       return out;
     }
     for (std::size_t k = 0; k < rec->frames.size(); ++k) {
@@ -156,6 +175,7 @@ struct Recording {
 struct Session::Impl {
   SessionOptions opt;
   std::string name;
+  json original;  // the case as loaded, for describe_edit
 
   // Shared between the HTTP handlers, the render thread and the run thread.
   mutable std::mutex mu;
@@ -178,7 +198,9 @@ struct Session::Impl {
   std::shared_ptr<const RunOutcome> finished;  // for the render thread
   std::vector<Recording> records;
   std::atomic<bool> cancel_run{false};
+  bool user_cancel = false;          // the run under way was cancelled (not superseded by an edit)
   std::atomic<double> run_progress{0.0};
+  Clock::time_point run_started = Clock::now();
 
   std::thread render_thread, run_thread;
 
@@ -205,6 +227,7 @@ struct Session::Impl {
 
   Impl(json j, std::string n, SessionOptions o) : opt(std::move(o)), name(std::move(n)) {
     ps.draft = j;
+    original = j;
     encoder = std::make_unique<FrameEncoder>(opt.codec, opt.jpeg_quality);
     whole_encoder = std::make_unique<FrameEncoder>(opt.codec, opt.jpeg_quality);
     run_job = std::move(j);
@@ -236,12 +259,21 @@ struct Session::Impl {
       const std::uint64_t gen = ++run_gen;
       running = true;
       cancel_run = false;
+      user_cancel = false;
       run_progress = 0.0;
+      run_started = Clock::now();
       lk.unlock();
       std::shared_ptr<RunOutcome> out;
       try {
-        out = run_case(j, name, gen, run_progress, cancel_run);
+        out = run_case(j, name, gen, opt, run_progress, cancel_run);
       } catch (const Superseded&) {
+        std::lock_guard g(mu);
+        if (user_cancel && !run_job) {  // cancelled: said so; the run shown stays
+          out = std::make_shared<RunOutcome>();
+          out->gen = gen;
+          out->error = "rerun cancelled at " + std::to_string(static_cast<int>(100 * run_progress.load())) +
+                       "% (the run shown is the last one that finished)";
+        }
       } catch (const std::exception& e) {  // out of memory, a render error: reported, never fatal
         out = std::make_shared<RunOutcome>();
         out->gen = gen;
@@ -257,7 +289,17 @@ struct Session::Impl {
     }
   }
 
+  void cancel() {  // under mu
+    if (!running) return;
+    run_job.reset();
+    user_cancel = true;
+    cancel_run = true;
+    wake_run.notify_all();
+  }
+
   void submit(json j) {  // under mu
+    // The case as run says how it was edited (overlay, MP4, recorded case), not the original's caption.
+    if (j != original) j["description"] = describe_edit(original, j);
     run_job = std::move(j);
     cancel_run = true;  // the run under way, if any, is superseded
     wake_run.notify_all();
@@ -286,8 +328,17 @@ struct Session::Impl {
     }
   }
 
+  // A text field of the view's ImGui context is being edited (ImGui's own state, not the stale WantTextInput).
+  bool typing() const {
+    const ImGuiContext* g = ImGui::GetCurrentContext();
+    return g && g->ActiveId != 0 && g->ActiveId == g->InputTextState.ID;
+  }
+
   void ensure_canvas(int w, int h) {
     if (canvas && canvas->width() == w && canvas->height() == h) return;
+    // A new size is a new canvas and ImGui context: not while a field is being
+    // typed in, which would close it (the page scales the frame meanwhile).
+    if (canvas && typing()) return;
     canvas.reset();  // one GL context at a time for the view
     canvas = std::make_unique<Canvas>(w, h, render::font_px_for(h));
     // Only the changed tiles rasterised (docs/serve.md); SLIDELINK_SERVE_FULL_RASTER=1 draws every frame whole.
@@ -335,6 +386,7 @@ struct Session::Impl {
       for (const Recording& r : records) v.records.push_back(r.stem);
     }
     v.progress = run_progress.load();
+    v.run_elapsed_s = seconds(Clock::now() - run_started);
     v.error = !run_error.empty() ? run_error : scene_error;
     v.recording = job != nullptr;
     v.record_progress = job ? job->progress() : 0.0;
@@ -349,6 +401,10 @@ struct Session::Impl {
       submit(ps.draft);
     }
     if (a.record) start_record();
+    if (a.cancel) {
+      std::lock_guard lk(mu);
+      cancel();
+    }
     if (scene) scene->compose(*canvas, frame_index());
     cursor = css_cursor(ImGui::GetMouseCursor());
   }
@@ -382,7 +438,9 @@ struct Session::Impl {
           if (p->cancel.load(std::memory_order_relaxed)) throw Superseded{};
           p->sim_progress = s.t / m.duration;
         }));
-        if (!p->frames->ok) p->error = "numerical failure: " + p->frames->failure;
+        if (!p->frames->ok)
+          p->error = p->frames->failure.rfind("numerical failure", 0) == 0 ? p->frames->failure
+                                                                           : "numerical failure: " + p->frames->failure;
       } catch (const Superseded&) {
         p->error = "cancelled";
       } catch (const std::exception& e) {
@@ -473,6 +531,7 @@ struct Session::Impl {
     s["draft"] = ps.draft;
     s["error"] = !run_error.empty() ? run_error : scene_error;
     s["record_error"] = record_error;
+    s["input_error"] = ps.input_error;
     s["recording"] = job != nullptr;
     s["cursor"] = cursor;
     if (shown && shown->record) {
@@ -591,6 +650,8 @@ struct Session::Impl {
           snapshot = std::move(snap);
           frame_cv.notify_all();
         }
+        // A resize held back while a field was typed in (ensure_canvas): due now it is not.
+        if (canvas && (canvas->width() != w || canvas->height() != h) && !typing()) dirty = true;
         if (job) {
           record_slice(watched && (animating || had_input || settle > 0) ? 6.0 : 40.0);
           if (!job) dirty = true;  // finished: its names appear
@@ -681,6 +742,13 @@ void Session::rerun() {
   Impl& I = *impl_;
   std::lock_guard lk(I.mu);
   I.rerun_request = true;
+  I.wake.notify_all();
+}
+
+void Session::cancel() {
+  Impl& I = *impl_;
+  std::lock_guard lk(I.mu);
+  I.cancel();
   I.wake.notify_all();
 }
 
