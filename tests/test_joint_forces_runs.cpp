@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <utility>
 
+#include "core/convergence.hpp"
 #include "core/load.hpp"
 #include <cmath>
 #include <string>
@@ -183,4 +184,21 @@ TEST_CASE("FE joint forces agree with the spectral reference's for every core in
           CHECK(g.second < 2e-2);
         }
     }
+}
+
+TEST_CASE("estimate bounds the joint forces' error: its discretisation estimate against the true error from the spectral reference (fig13 with end mass, n = 8)") {
+  const std::string file = "cases/fig13_config2_forward_endmass.json";
+  const Model m = load_case(test::repo_path(file), {"formulation=consistent", "beam.elements=8"});
+  const ErrorEstimate e = estimate_errors(m);
+  REQUIRE(e.ok);
+  const ForceTrace ref = spectral_forces(file, "beam.EI=756.65"), fe = force_trace(m);
+  for (int j = 0; j < 3; ++j) {
+    const auto truth = gap_of_peak(fe.col[j], ref.col[j]);
+    const double est = e.joints[j].space_rms + e.joints[j].time_rms;
+    MESSAGE("column " << j << ": estimated rms " << est << " (time " << e.joints[j].time_rms << "), true " << truth.first);
+    // Measured: torque1 3.7e-5 estimated, 3.0e-5 true; torque2 2.5e-5, 2.0e-5; slide_force 2.0e-4,
+    // 6.7e-6: conservative 30x, the 2n and 4n meshes' own node events in the difference.
+    CHECK(est > truth.first / 3.0);
+    CHECK(est < (j < 2 ? 3.0 : 50.0) * truth.first);
+  }
 }
