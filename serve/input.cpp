@@ -102,6 +102,12 @@ int key_index(const std::string& name) {
   return -1;
 }
 
+bool valid_view(const std::string& id) {
+  return id.size() <= 32 && std::all_of(id.begin(), id.end(), [](char c) {
+           return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_';
+         });
+}
+
 std::optional<InputBatch> parse_batch(const std::string& body, std::string& error) {
   if (body.size() > kMaxEventBytes) return error = "body larger than " + std::to_string(kMaxEventBytes) + " bytes", std::nullopt;
   const json j = json::parse(body, nullptr, false);
@@ -112,6 +118,10 @@ std::optional<InputBatch> parse_batch(const std::string& body, std::string& erro
     if (key == "seq") {
       if (!v.is_number_unsigned()) return error = "seq must be a non-negative integer", std::nullopt;
       b.seq = v.get<std::uint64_t>();
+    } else if (key == "view") {
+      if (!v.is_string() || !valid_view(v.get<std::string>()))
+        return error = "view must be up to 32 of A-Z a-z 0-9 _ -", std::nullopt;
+      b.view = v.get<std::string>();
     } else if (key == "size") {
       if (!v.is_array() || v.size() != 2 || !v[0].is_number_integer() || !v[1].is_number_integer())
         return error = "size must be [width, height] in pixels", std::nullopt;

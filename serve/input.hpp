@@ -31,12 +31,16 @@ struct InputEvent {
 
 struct InputBatch {
   std::uint64_t seq = 0;       // the page's number of its last event in this batch
+  std::string view;            // the page's view ("": a client that names none)
   int width = 0, height = 0;   // the page's view size, clamped to the bounds above; 0: not sent
   std::int64_t recv_us = 0;    // when the server took it (system clock, us since the epoch: X-Trace)
   std::vector<InputEvent> events;
 };
 
-// {"seq": N, "size": [w, h], "ev": [["m", x, y], ["b", button, down, mods],
+// A view's id: up to 32 of [A-Za-z0-9_-].
+bool valid_view(const std::string& id);
+
+// {"seq": N, "view": "ID", "size": [w, h], "ev": [["m", x, y], ["b", button, down, mods],
 // ["w", dx, dy], ["k", "KeyName", down, mods], ["t", codepoint], ...]}, every
 // part optional. Malformed: nullopt and `error` says what.
 std::optional<InputBatch> parse_batch(const std::string& body, std::string& error);

@@ -58,6 +58,8 @@ const S = window.slidelink = { seq: 0, ack: -1, inputSeq: 0, sentAt: new Map(), 
                                frames: 0, time: NaN, run: 0, records: 0, status: null, frameLog: [], failed: "",
                                postErrors: 0, rejected: 0 };
 const AHEAD_PARAM = new URLSearchParams(location.search).get("ahead");
+// This page's view: frames of its own size, its own widgets (serve/session.cpp).
+const VIEW = S.view = Array.from(crypto.getRandomValues(new Uint8Array(8)), b => b.toString(16).padStart(2, "0")).join("");
 history.replaceState(null, "", location.pathname);  // the token lives in the cookie from here on
 
 let queue = [], inflight = false, sizeSent = "";
@@ -80,7 +82,7 @@ function push(ev, stamp) {
 async function flush() {
   const [w, h] = viewSize(), size = w + "x" + h;
   if (inflight || (!queue.length && size === sizeSent)) return;
-  const body = { seq: S.inputSeq, ev: queue };
+  const body = { seq: S.inputSeq, view: VIEW, ev: queue };
   if (size !== sizeSent) body.size = [w, h];
   queue = []; sizeSent = size; inflight = true;
   S.postAt = [body.seq, performance.now()];
@@ -137,7 +139,7 @@ window.addEventListener("resize", layout);
 
 async function refreshStatus() {
   try {
-    const r = await fetch("status", { cache: "no-store" });
+    const r = await fetch("status?view=" + VIEW, { cache: "no-store" });
     if (r.status !== 200) return;
     S.status = await r.json();
     // One group per recording, newest first, in the bar; every one in the list "all" opens.
@@ -194,7 +196,7 @@ function showTiles(ab) {
 // with ?xhr=0, by fetch (headers first, then the body read: a hop more, docs/serve.md).
 const XHR = new URLSearchParams(location.search).get("xhr") !== "0";
 function poll() {
-  const url = "frame?tiles=1&after=" + S.seq + (S.ack >= 0 ? "&ack=" + S.ack : "");
+  const url = "frame?tiles=1&view=" + VIEW + "&after=" + S.seq + (S.ack >= 0 ? "&ack=" + S.ack : "");
   if (!XHR) return fetch(url, { cache: "no-store" }).then(r => r, () => null);
   return new Promise(resolve => {
     const x = new XMLHttpRequest();

@@ -413,10 +413,11 @@ int serve_main(const app::ServeArgs& a) {
   svr.Get("/frame", [&](const httplib::Request& req, httplib::Response& res) {
     std::uint64_t after = 0, ack = UINT64_MAX;
     const bool tiles = req.has_param("tiles") && req.get_param_value("tiles") == "1";
+    const std::string view = req.get_param_value("view");
     if ((req.has_param("after") && !parse_u64(req.get_param_value("after"), after)) ||
-        (req.has_param("ack") && !parse_u64(req.get_param_value("ack"), ack)))
-      return plain(res, 400, "400 Bad Request: after and ack are frame and event numbers");
-    const FrameWait w = session.wait_frame(after, ack, kFrameWait);
+        (req.has_param("ack") && !parse_u64(req.get_param_value("ack"), ack)) || !valid_view(view))
+      return plain(res, 400, "400 Bad Request: after and ack are frame and event numbers, view a page's id");
+    const FrameWait w = session.wait_frame(view, after, ack, kFrameWait);
     if (!w.frame) {
       res.set_header("X-Input", std::to_string(w.input));
       res.status = 204;
@@ -457,8 +458,10 @@ int serve_main(const app::ServeArgs& a) {
     session.push(std::move(*b));
     res.status = 204;
   });
-  svr.Get("/status", [&](const httplib::Request&, httplib::Response& res) {
-    res.set_content(session.status().dump(), "application/json");
+  svr.Get("/status", [&](const httplib::Request& req, httplib::Response& res) {
+    const std::string view = req.get_param_value("view");
+    if (!valid_view(view)) return plain(res, 400, "400 Bad Request: view is a page's id");
+    res.set_content(session.status(view).dump(), "application/json");
   });
   auto bodiless = [&](void (Session::*action)()) {
     return [&, action](const httplib::Request&, httplib::Response& res, const httplib::ContentReader& reader) {

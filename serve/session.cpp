@@ -10,6 +10,8 @@
 #include <cstring>
 #include <deque>
 #include <filesystem>
+#include <map>
+#include <optional>
 #include <mutex>
 #include <thread>
 
@@ -172,6 +174,41 @@ struct Recording {
   std::filesystem::path dir;
 };
 
+// One page's view (issue 33: a page of another size no longer resizes every
+// page's frames): its size, its frames and its own ImGui context (a canvas),
+// so that its widgets' state (a field being typed in, an open tree, the
+// scroll) is its own; the case, the time shown and the runs are shared.
+struct View {
+  // Under Impl::mu.
+  std::deque<InputBatch> inbox;
+  int view_w = 1280, view_h = 720;
+  int waiters = 0;
+  bool latest_taken = false;  // the newest frame went to its page: someone watches
+  std::shared_ptr<const Frame> latest;
+  std::uint64_t acked_input = 0;
+  json snapshot = json::object();  // its part of status(): size, layout, cursor
+  Clock::time_point seen = Clock::now();
+  // The render thread's.
+  std::unique_ptr<Canvas> canvas;
+  std::unique_ptr<SceneRenderer> scene;
+  std::string scene_error;
+  InputState input;
+  Layout layout;
+  Image img;
+  std::shared_ptr<const Image> sent;  // the last published frame's pixels
+  std::uint64_t seq = 0, input_taken = 0;
+  Clock::time_point last_frame = Clock::now(), last_paint = Clock::now();
+  const char* cursor = "default";
+  double render_ms = 0.0;  // the last rasterised frame's
+  std::int64_t recv_us = 0, wake_us = 0, drawn_us = 0;  // the last input's trace (Frame)
+  bool dirty = true;  // the picture may differ from the last one sent
+  int settle = 0;     // frames still to draw after input, until the picture stops changing
+};
+
+// Views kept at most, and how long one unseen (no frame asked for) is kept.
+constexpr std::size_t kMaxViews = 8;
+constexpr std::chrono::seconds kViewIdle{30};
+
 struct Session::Impl {
   SessionOptions opt;
   std::string name;
@@ -183,15 +220,10 @@ struct Session::Impl {
   std::condition_variable wake_run;  // the run thread
   std::condition_variable frame_cv;  // frame waiters
   bool stopping = false;
-  std::deque<InputBatch> inbox;
-  int view_w = 1280, view_h = 720;
-  int waiters = 0;
-  bool latest_taken = false;  // the newest frame went to a page: someone watches
-  std::shared_ptr<const Frame> latest;
-  std::uint64_t acked_input = 0;
+  std::map<std::string, std::unique_ptr<View>> views;  // added by the handlers, removed by the render thread
   bool rerun_request = false, record_request = false;
   Counters counters;
-  json snapshot = json::object();  // the render thread's state for status()
+  json snapshot = json::object();  // the render thread's shared state for status() (each view adds its own)
   std::optional<json> run_job;
   std::uint64_t run_gen = 0;
   bool running = false;
@@ -205,25 +237,16 @@ struct Session::Impl {
   std::thread render_thread, run_thread;
 
   // The render thread's own.
-  std::unique_ptr<Canvas> canvas;
+  View* cur = nullptr;  // the view being drawn
   std::shared_ptr<const RunOutcome> shown;
-  std::unique_ptr<SceneRenderer> scene;
-  std::string scene_error, run_error, record_error;
+  std::string run_error, record_error;
   PanelState ps;
-  InputState input;
-  Layout layout;
-  Image img;
-  std::shared_ptr<const Image> sent;  // the last published frame's pixels
   std::mutex whole_mu;                // whole_encoder, used by the HTTP handlers
   std::unique_ptr<FrameEncoder> whole_encoder;
   std::unique_ptr<FrameEncoder> encoder;
   std::unique_ptr<RecordJob> job;
-  std::uint64_t seq = 0, input_taken = 0;
   int next_record = 1;
-  Clock::time_point last_frame = Clock::now(), last_tick = Clock::now(), last_paint = Clock::now();
-  const char* cursor = "default";
-  double render_ms = 0.0;  // the last rasterised frame's
-  std::int64_t recv_us = 0, wake_us = 0, drawn_us = 0;  // the last input's trace (Frame)
+  Clock::time_point last_tick = Clock::now();
 
   Impl(json j, std::string n, SessionOptions o) : opt(std::move(o)), name(std::move(n)) {
     ps.draft = j;
@@ -314,17 +337,17 @@ struct Session::Impl {
   }
 
   void rebuild_scene() {
-    scene.reset();
-    scene_error.clear();
-    if (!shown || !shown->record || !canvas) return;
+    cur->scene.reset();
+    cur->scene_error.clear();
+    if (!shown || !shown->record || !cur->canvas) return;
     SceneOptions so;
     so.magnify = ps.auto_magnify ? 0.0 : ps.magnify;
     so.trace = ps.trace;
-    so.reserve_right = panel_width(canvas->width());
+    so.reserve_right = panel_width(cur->canvas->width());
     try {
-      scene = std::make_unique<SceneRenderer>(*shown->record, canvas->width(), canvas->height(), so);
+      cur->scene = std::make_unique<SceneRenderer>(*shown->record, cur->canvas->width(), cur->canvas->height(), so);
     } catch (const std::exception& e) {
-      scene_error = e.what();
+      cur->scene_error = e.what();
     }
   }
 
@@ -335,21 +358,22 @@ struct Session::Impl {
   }
 
   void ensure_canvas(int w, int h) {
-    if (canvas && canvas->width() == w && canvas->height() == h) return;
+    if (cur->canvas && cur->canvas->width() == w && cur->canvas->height() == h) return;
     // A new size is a new canvas and ImGui context: not while a field is being
     // typed in, which would close it (the page scales the frame meanwhile).
-    if (canvas && typing()) return;
-    canvas.reset();  // one GL context at a time for the view
-    canvas = std::make_unique<Canvas>(w, h, render::font_px_for(h));
+    if (cur->canvas && typing()) return;
+    cur->canvas.reset();  // one GL context at a time for the view
+    cur->canvas = std::make_unique<Canvas>(w, h, render::font_px_for(h));
     // Only the changed tiles rasterised (docs/serve.md); SLIDELINK_SERVE_FULL_RASTER=1 draws every frame whole.
     static const bool full = std::getenv("SLIDELINK_SERVE_FULL_RASTER") && std::string(std::getenv("SLIDELINK_SERVE_FULL_RASTER")) == "1";
-    canvas->set_partial(!full);
-    canvas->set_input([this](ImGuiIO& io) {
+    cur->canvas->set_partial(!full);
+    View* v = cur;
+    cur->canvas->set_input([v](ImGuiIO& io) {
       const auto now = Clock::now();
-      const float dt = static_cast<float>(std::clamp(seconds(now - last_frame), 1e-4, 0.25));
-      last_frame = now;
+      const float dt = static_cast<float>(std::clamp(seconds(now - v->last_frame), 1e-4, 0.25));
+      v->last_frame = now;
       io.ConfigInputTextCursorBlink = false;  // a caret blinks only if frames are drawn while idle
-      input.apply(io, dt);
+      v->input.apply(io, dt);
     });
     rebuild_scene();
   }
@@ -357,19 +381,19 @@ struct Session::Impl {
   // One ImGui frame of the view: the controls, then the scene at the time
   // they leave. Rasterised into img when `raster`, else only stepped.
   bool ui_frame(bool raster) {
-    if (scene)
-      scene->begin_frame(*canvas);
+    if (cur->scene)
+      cur->scene->begin_frame(*cur->canvas);
     else
-      canvas->begin(render::palette::background);
+      cur->canvas->begin(render::palette::background);
     try {
       ui_body();
     } catch (...) {  // leave ImGui's frame closed whatever went wrong in it
       ImGui::ErrorCheckEndFrameRecover(nullptr);
-      canvas->discard();
+      cur->canvas->discard();
       throw;
     }
     // Rasterised only when its draw data differs from the last one drawn.
-    const bool drew = raster ? canvas->end_if_changed(img) : (canvas->discard(), false);
+    const bool drew = raster ? cur->canvas->end_if_changed(cur->img) : (cur->canvas->discard(), false);
     std::lock_guard lk(mu);
     ++counters.imgui_frames;
     if (drew) ++counters.renders;
@@ -377,7 +401,7 @@ struct Session::Impl {
   }
 
   void ui_body() {
-    layout.clear();
+    cur->layout.clear();
     PanelView v;
     v.shown = shown.get();
     {
@@ -387,14 +411,14 @@ struct Session::Impl {
     }
     v.progress = run_progress.load();
     v.run_elapsed_s = seconds(Clock::now() - run_started);
-    v.error = !run_error.empty() ? run_error : scene_error;
+    v.error = !run_error.empty() ? run_error : cur->scene_error;
     v.recording = job != nullptr;
     v.record_progress = job ? job->progress() : 0.0;
     v.record_error = record_error;
     v.out_dir = opt.out_dir;
-    v.scene_magnify = scene ? scene->magnify() : 1.0;
-    v.width = canvas->width(), v.height = canvas->height();
-    const PanelActions a = draw_panel(ps, v, layout);
+    v.scene_magnify = cur->scene ? cur->scene->magnify() : 1.0;
+    v.width = cur->canvas->width(), v.height = cur->canvas->height();
+    const PanelActions a = draw_panel(ps, v, cur->layout);
     if (a.rescene) rebuild_scene();
     if (a.rerun) {
       std::lock_guard lk(mu);
@@ -405,12 +429,12 @@ struct Session::Impl {
       std::lock_guard lk(mu);
       cancel();
     }
-    if (scene) scene->compose(*canvas, frame_index());
-    cursor = css_cursor(ImGui::GetMouseCursor());
+    if (cur->scene) cur->scene->compose(*cur->canvas, frame_index());
+    cur->cursor = css_cursor(ImGui::GetMouseCursor());
   }
 
   void start_record() {
-    if (job || !shown || !shown->record || !canvas) return;
+    if (job || !shown || !shown->record || !cur->canvas) return;
     auto j = std::make_unique<RecordJob>();
     j->dir = opt.out_dir;
     const std::string base = file_stem(shown->record->model.name);
@@ -425,9 +449,9 @@ struct Session::Impl {
     }
     ++next_record;
     j->run = shown;
-    j->scene_opt.magnify = scene ? scene->magnify() : 0.0;
+    j->scene_opt.magnify = cur->scene ? cur->scene->magnify() : 0.0;
     j->scene_opt.trace = ps.trace;
-    j->width = canvas->width() & ~1, j->height = canvas->height() & ~1;  // yuv420p: even
+    j->width = cur->canvas->width() & ~1, j->height = cur->canvas->height() & ~1;  // yuv420p: even
     j->fps = opt.record_fps;
     record_error.clear();
     RecordJob* p = j.get();
@@ -489,51 +513,64 @@ struct Session::Impl {
     if (changed) {
       f = std::make_shared<Frame>();
       const auto t0 = Clock::now();
-      auto pixels = std::make_shared<const Image>(img);
+      auto pixels = std::make_shared<const Image>(cur->img);
       if (opt.deltas && based) {
-        encode_tiles(img, tiles, f->delta);
-        f->base = seq;  // the render thread's own counter: the frame sent before this one
+        encode_tiles(cur->img, tiles, f->delta);
+        f->base = cur->seq;  // the render thread's own counter: the frame sent before this one
       } else {  // no page takes tiles from this one: whole at once, as before
-        std::call_once(f->whole_once, [&] { encoder->encode(img, f->whole); });
+        std::call_once(f->whole_once, [&] { encoder->encode(cur->img, f->whole); });
       }
       f->encode_ms = 1e3 * seconds(Clock::now() - t0);
-      f->recv_us = recv_us, f->wake_us = wake_us, f->drawn_us = drawn_us, f->encoded_us = epoch_us();
-      f->render_ms = render_ms;
+      f->recv_us = cur->recv_us, f->wake_us = cur->wake_us, f->drawn_us = cur->drawn_us, f->encoded_us = epoch_us();
+      f->render_ms = cur->render_ms;
       f->mime = encoder->mime();
-      f->width = img.width, f->height = img.height;
+      f->width = cur->img.width, f->height = cur->img.height;
       f->t = shown && shown->record ? shown->record->frames[frame_index()].t : 0.0;
       f->run = shown ? shown->gen : 0;
-      f->input = input_taken;
-      f->cursor = cursor;
+      f->input = cur->input_taken;
+      f->cursor = cur->cursor;
       f->pixels = pixels;
-      sent = std::move(pixels);
+      cur->sent = std::move(pixels);
     }
-    json snap = status_json();
+    json snap = status_json(), vsnap = view_json();
     std::lock_guard lk(mu);
     if (f) {
-      f->seq = ++seq;
+      f->seq = ++cur->seq;
       f->records = static_cast<int>(records.size());
-      latest = f;
-      latest_taken = false;
+      cur->latest = f;
+      cur->latest_taken = false;
       ++counters.encodes;
     }
-    acked_input = input_taken;
+    cur->acked_input = cur->input_taken;
     snapshot = std::move(snap);
+    cur->snapshot = std::move(vsnap);
     frame_cv.notify_all();
   }
 
+  // The view's part of status() (cur's).
+  json view_json() const {
+    json s;
+    s["view"] = {cur->canvas ? cur->canvas->width() : 0, cur->canvas ? cur->canvas->height() : 0};
+    s["cursor"] = cur->cursor;
+    s["magnify"] = cur->scene ? cur->scene->magnify() : 0.0;
+    json lay = json::object();
+    for (const auto& [k, r] : cur->layout) lay[k] = {r[0], r[1], r[2], r[3]};
+    s["layout"] = lay;
+    s["scene_error"] = cur->scene_error;
+    return s;
+  }
+
+  // The shared part of status() (the view's is view_json).
   json status_json() const {
     json s;
-    s["view"] = {canvas ? canvas->width() : 0, canvas ? canvas->height() : 0};
     s["t"] = shown && shown->record ? shown->record->frames[frame_index()].t : 0.0;
     s["playing"] = ps.playing;
     s["speed"] = ps.speed;
     s["draft"] = ps.draft;
-    s["error"] = !run_error.empty() ? run_error : scene_error;
+    s["error"] = run_error;
     s["record_error"] = record_error;
     s["input_error"] = ps.input_error;
     s["recording"] = job != nullptr;
-    s["cursor"] = cursor;
     if (shown && shown->record) {
       const auto& m = shown->record->model;
       s["shown"] = {{"run", shown->gen},
@@ -545,80 +582,112 @@ struct Session::Impl {
                     {"tip_peak_mm", shown->tip_peak_mm},
                     {"tip_end_mm", shown->tip_mm.back()},
                     {"wall_ms", shown->wall_ms},
-                    {"magnify", scene ? scene->magnify() : 0.0}};
+                    {"magnify", 0.0}};
     }
-    json lay = json::object();
-    for (const auto& [k, r] : layout) lay[k] = {r[0], r[1], r[2], r[3]};
-    s["layout"] = lay;
     return s;
   }
 
-  // Waits for work, takes it, draws at most one published frame per pass.
+
+  // Views no page asked a frame of for kViewIdle, and beyond kMaxViews the
+  // least recently seen, go (with their canvases: on this thread). Under mu.
+  void evict_views() {
+    const auto now = Clock::now();
+    for (auto it = views.begin(); it != views.end();) {
+      const bool idle = it->second->waiters == 0 && now - it->second->seen > kViewIdle;
+      it = idle ? views.erase(it) : std::next(it);
+    }
+    while (views.size() > kMaxViews) {
+      auto oldest = views.end();
+      for (auto it = views.begin(); it != views.end(); ++it)
+        if (it->second->waiters == 0 && (oldest == views.end() || it->second->seen < oldest->second->seen)) oldest = it;
+      if (oldest == views.end()) break;
+      views.erase(oldest);
+    }
+  }
+
+  // Waits for work, takes it, draws at most one published frame per view and pass.
   void render_loop() {
     std::unique_lock lk(mu);
-    bool dirty = true;  // the picture may differ from the last one sent
-    int settle = 0;     // frames still to draw after input, until the picture stops changing
     const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / opt.max_fps));
+    struct Work {
+      View* v;
+      std::deque<InputBatch> batches;
+      int w, h;
+      bool watched, had_input = false;
+    };
     for (;;) {
       const bool animating = ps.playing && shown && shown->record;
-      auto periodic = [&] { return animating || running || job != nullptr; };  // moving pictures, progress bars
-      auto due = [&] { return last_paint + (animating ? period : std::chrono::milliseconds(100)); };
-      auto demand = [&] { return waiters > 0 || latest_taken; };  // someone waits for, or just took, a frame
+      const bool periodic = animating || running || job != nullptr;  // moving pictures, progress bars
+      auto due = [&](const View& v) { return v.last_paint + (animating ? period : std::chrono::milliseconds(100)); };
+      auto demand = [&](const View& v) { return v.waiters > 0 || v.latest_taken; };  // someone waits for, or just took, a frame
       auto ready = [&] {
-        if (stopping || !inbox.empty() || finished || rerun_request || record_request || (job && job->frames_ready))
-          return true;
-        return demand() && (dirty || settle > 0 || (periodic() && Clock::now() >= due()));
+        if (stopping || finished || rerun_request || record_request || (job && job->frames_ready)) return true;
+        for (const auto& [id, v] : views)
+          if (!v->inbox.empty() || (demand(*v) && (v->dirty || v->settle > 0 || (periodic && Clock::now() >= due(*v)))))
+            return true;
+        return false;
       };
-      if (demand() && periodic())
-        wake.wait_until(lk, due(), ready);
+      std::optional<Clock::time_point> next;  // the earliest periodic frame a watched view is due
+      if (periodic)
+        for (const auto& [id, v] : views)
+          if (demand(*v)) next = next ? std::min(*next, due(*v)) : due(*v);
+      if (next)
+        wake.wait_until(lk, *next, ready);
       else
         wake.wait(lk, ready);
       if (stopping) break;
-      if (demand() && periodic() && Clock::now() >= due()) dirty = true;
-      std::deque<InputBatch> batches;
-      batches.swap(inbox);
+      evict_views();
+      std::vector<Work> work;
+      View* recent = nullptr;  // the view a POST /record records (the last one seen)
+      for (auto& [id, v] : views) {
+        if (demand(*v) && periodic && Clock::now() >= due(*v)) v->dirty = true;
+        Work k{v.get(), {}, v->view_w, v->view_h, demand(*v)};
+        k.batches.swap(v->inbox);
+        work.push_back(std::move(k));
+        if (!recent || v->seen > recent->seen) recent = v.get();
+      }
       std::shared_ptr<const RunOutcome> done = std::move(finished);
       finished = nullptr;
       const bool want_rerun = std::exchange(rerun_request, false), want_record = std::exchange(record_request, false);
-      const int w = view_w, h = view_h;
-      const bool watched = demand();
       lk.unlock();
-      if (!batches.empty()) recv_us = batches.back().recv_us, wake_us = epoch_us();
 
-      const bool got_run = done != nullptr;  // done is moved into shown below
       try {
-        ensure_canvas(w, h);
-        if (done) {
-          if (done->record) {
-            shown = std::move(done);
-            run_error.clear();
-            ps.t = std::min(ps.t, shown->record->model.duration);
-            rebuild_scene();
-          } else {
-            run_error = done->error;
-          }
-          dirty = true;
+        if (done && done->record) {
+          shown = std::move(done);
+          run_error.clear();
+          ps.t = std::min(ps.t, shown->record->model.duration);
+          for (Work& k : work) cur = k.v, rebuild_scene();
+        } else if (done) {
+          run_error = done->error;
         }
+        const bool got_run = done != nullptr;
         if (want_rerun) {
           std::lock_guard g(mu);
           submit(ps.draft);
         }
-        if (want_record) start_record(), dirty = true;
-        // Input: each step of it an ImGui frame; all but the last only step ImGui.
-        bool had_input = false;
-        for (std::size_t b = 0; b < batches.size(); ++b) {
-          const auto& ev = batches[b].events;
-          for (std::size_t pos = 0; pos < ev.size();) {
-            pos = input.take_frame(ev, pos);
-            if (pos < ev.size() || b + 1 < batches.size()) ui_frame(false);
+        // Input: each step of it an ImGui frame of its view; all but the last only step ImGui.
+        bool any_input = false;
+        for (Work& k : work) {
+          cur = k.v;
+          ensure_canvas(k.w, k.h);
+          if (!k.batches.empty()) cur->recv_us = k.batches.back().recv_us, cur->wake_us = epoch_us();
+          for (std::size_t b = 0; b < k.batches.size(); ++b) {
+            const auto& ev = k.batches[b].events;
+            for (std::size_t pos = 0; pos < ev.size();) {
+              pos = cur->input.take_frame(ev, pos);
+              if (pos < ev.size() || b + 1 < k.batches.size()) ui_frame(false);
+            }
+            cur->input_taken = k.batches[b].seq;
+            k.had_input = true;
           }
-          input_taken = batches[b].seq;
-          had_input = true;
+          // The last step gets its ImGui frame now even when no page waits for a
+          // picture: the next batch's first step would overwrite it (an Enter
+          // pressed in one batch and released in the next was lost).
+          if (k.had_input && !k.watched) ui_frame(false);
+          if (k.had_input) cur->settle = 2;
+          any_input = any_input || k.had_input;
         }
-        // The last step gets its ImGui frame now even when no page waits for a
-        // picture: the next batch's first step would overwrite it (an Enter
-        // pressed in one batch and released in the next was lost).
-        if (had_input && !watched) ui_frame(false);
+        if (want_record && recent) cur = recent, start_record();
         const auto now = Clock::now();
         if (animating && !ps.scrubbing) {  // playback: simulated time follows the wall clock
           const double T = shown->record->model.duration;
@@ -629,46 +698,57 @@ struct Session::Impl {
           }
         }
         last_tick = now;
-        if (had_input) settle = 2, dirty = true;
-        if (watched && (dirty || settle > 0)) {
-          const auto t_render = Clock::now();
-          const bool drew = ui_frame(true);
-          last_paint = Clock::now();
-          render_ms = 1e3 * seconds(last_paint - t_render);
-          drawn_us = epoch_us();
-          const bool based = drew && sent && sent->width == img.width && sent->height == img.height;
-          std::vector<TileRect> tiles;
-          if (based) tiles = changed_tiles(*sent, img);
-          const bool changed = drew && (!based || !tiles.empty());
-          settle = changed && settle > 0 ? settle - 1 : 0;
-          publish(changed, based, tiles);
-          dirty = false;
-        } else if (had_input || got_run || want_rerun || want_record) {  // no picture, but GET /status sees it
+        // What one page did (an edit, the time) every page shows.
+        if (any_input || got_run || want_record) for (Work& k : work) k.v->dirty = true;
+        for (Work& k : work) {
+          cur = k.v;
+          if (k.watched && (cur->dirty || cur->settle > 0) && cur->canvas) {
+            const auto t_render = Clock::now();
+            const bool drew = ui_frame(true);
+            cur->last_paint = Clock::now();
+            cur->render_ms = 1e3 * seconds(cur->last_paint - t_render);
+            cur->drawn_us = epoch_us();
+            const bool based = drew && cur->sent && cur->sent->width == cur->img.width && cur->sent->height == cur->img.height;
+            std::vector<TileRect> tiles;
+            if (based) tiles = changed_tiles(*cur->sent, cur->img);
+            const bool changed = drew && (!based || !tiles.empty());
+            cur->settle = changed && cur->settle > 0 ? cur->settle - 1 : 0;
+            publish(changed, based, tiles);
+            cur->dirty = false;
+          } else if (k.had_input) {  // no picture, but GET /status and the frame request see it
+            json vsnap = view_json();
+            std::lock_guard g(mu);
+            cur->acked_input = cur->input_taken;
+            cur->snapshot = std::move(vsnap);
+            frame_cv.notify_all();
+          }
+          // A resize held back while a field was typed in (ensure_canvas): due now it is not.
+          if (cur->canvas && (cur->canvas->width() != k.w || cur->canvas->height() != k.h) && !typing()) cur->dirty = true;
+        }
+        {
           json snap = status_json();
           std::lock_guard g(mu);
-          acked_input = input_taken;
           snapshot = std::move(snap);
           frame_cv.notify_all();
         }
-        // A resize held back while a field was typed in (ensure_canvas): due now it is not.
-        if (canvas && (canvas->width() != w || canvas->height() != h) && !typing()) dirty = true;
         if (job) {
-          record_slice(watched && (animating || had_input || settle > 0) ? 6.0 : 40.0);
-          if (!job) dirty = true;  // finished: its names appear
+          bool busy = false;
+          for (const Work& k : work) busy = busy || (k.watched && (animating || k.had_input || k.v->settle > 0));
+          record_slice(busy ? 6.0 : 40.0);
+          if (!job) for (Work& k : work) k.v->dirty = true;  // finished: its names appear
         }
       } catch (const std::exception& e) {  // GL or encoder trouble: shown, never fatal
-        scene_error = std::string("render: ") + e.what();
-        dirty = false;
+        if (cur) cur->scene_error = std::string("render: ") + e.what(), cur->dirty = false;
         json snap = status_json();
         std::lock_guard g(mu);
         snapshot = std::move(snap);
       }
+      cur = nullptr;
       lk.lock();
     }
+    views.clear();  // their canvases, on this thread
     lk.unlock();
     job.reset();
-    scene.reset();
-    canvas.reset();
   }
 };
 
@@ -679,30 +759,42 @@ Session::~Session() { impl_->stop(); }
 
 void Session::stop() { impl_->stop(); }
 
+// The view of a page by its id ("" for clients that send none), made on first sight. Under mu.
+View& view_of(std::map<std::string, std::unique_ptr<View>>& views, const std::string& id) {
+  std::unique_ptr<View>& v = views[id];
+  if (!v) v = std::make_unique<View>();
+  v->seen = Clock::now();
+  return *v;
+}
+
 void Session::push(InputBatch b) {
   std::lock_guard lk(impl_->mu);
   b.recv_us = epoch_us();
-  if (b.width > 0) impl_->view_w = b.width, impl_->view_h = b.height;
-  impl_->inbox.push_back(std::move(b));
+  View& v = view_of(impl_->views, b.view);
+  if (b.width > 0) v.view_w = b.width, v.view_h = b.height;
+  v.inbox.push_back(std::move(b));
   impl_->wake.notify_all();
 }
 
-FrameWait Session::wait_frame(std::uint64_t after_frame, std::uint64_t after_input, std::chrono::milliseconds timeout) {
+FrameWait Session::wait_frame(const std::string& view, std::uint64_t after_frame, std::uint64_t after_input,
+                              std::chrono::milliseconds timeout) {
   Impl& I = *impl_;
   std::unique_lock lk(I.mu);
-  ++I.waiters;
+  View& v = view_of(I.views, view);  // stays while it has a waiter (evict_views)
+  ++v.waiters;
   I.wake.notify_all();
   I.frame_cv.wait_for(lk, timeout, [&] {
-    return I.stopping || (I.latest && I.latest->seq > after_frame) || I.acked_input > after_input;
+    return I.stopping || (v.latest && v.latest->seq > after_frame) || v.acked_input > after_input;
   });
-  --I.waiters;
+  --v.waiters;
+  v.seen = Clock::now();
   FrameWait r;
-  if (I.latest && I.latest->seq > after_frame) {
-    r.frame = I.latest;
-    I.latest_taken = true;
+  if (v.latest && v.latest->seq > after_frame) {
+    r.frame = v.latest;
+    v.latest_taken = true;
     I.wake.notify_all();
   }
-  r.input = I.acked_input;
+  r.input = v.acked_input;
   return r;
 }
 
@@ -715,15 +807,26 @@ FrameBody Session::body(const Frame& f, std::uint64_t have, bool tiles) {
   return FrameBody{&f.whole, f.mime, false};
 }
 
-json Session::status() const {
+json Session::status(const std::string& view) const {
   const Impl& I = *impl_;
   std::lock_guard lk(I.mu);
   json s = I.snapshot;
+  const auto it = I.views.find(view);
+  const View* v = it != I.views.end() ? it->second.get() : nullptr;
+  s["view"] = {0, 0};
+  s["layout"] = json::object();
+  s["cursor"] = "default";
+  if (v && v->snapshot.contains("view")) {
+    for (const char* k : {"view", "layout", "cursor"}) s[k] = v->snapshot[k];
+    if (s.contains("shown")) s["shown"]["magnify"] = v->snapshot["magnify"];
+    if (s["error"] == "" && v->snapshot["scene_error"] != "") s["error"] = v->snapshot["scene_error"];
+  }
+  s["views"] = I.views.size();
   s["case"] = I.name;
   s["running"] = I.running;
   s["progress"] = I.running ? I.run_progress.load() : 1.0;
   s["runs"] = I.counters.runs;
-  s["frame"] = I.latest ? I.latest->seq : 0;
+  s["frame"] = v && v->latest ? v->latest->seq : 0;
   s["counters"] = {{"renders", I.counters.renders},
                    {"imgui_frames", I.counters.imgui_frames},
                    {"encodes", I.counters.encodes},

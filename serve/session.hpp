@@ -98,11 +98,13 @@ class Session {
   // Waits up to `timeout` for a frame newer than `after_frame` (drawing one
   // if something changed), or for input newer than `after_input` that
   // changed nothing on screen.
-  FrameWait wait_frame(std::uint64_t after_frame, std::uint64_t after_input, std::chrono::milliseconds timeout);
+  // Of the page's view `view` (its own size and frames; "" for a client that names none).
+  FrameWait wait_frame(const std::string& view, std::uint64_t after_frame, std::uint64_t after_input,
+                       std::chrono::milliseconds timeout);
   // `f` for a page that has frame `have` on screen: its tiles from there
   // when the page takes tiles and has the frame they change, else whole.
   FrameBody body(const Frame& f, std::uint64_t have, bool tiles);
-  nlohmann::json status() const;
+  nlohmann::json status(const std::string& view = "") const;  // the shared state and that view's
   void rerun();   // reruns the case as edited
   void record();  // records the run shown (nothing without one, or while one records)
   void cancel();  // stops the rerun under way (the run shown stays)

@@ -56,7 +56,8 @@ if (!m) {
 }
 const base = `http://127.0.0.1:${m[1]}/`, token = m[2];
 const api = (p, opt = {}) => fetch(base + p, { ...opt, headers: { Authorization: "token " + token } });
-const status = async () => (await api("status")).json();
+let viewId = "";  // the first page's view (its layout, its frames)
+const status = async (view = viewId) => (await api("status?view=" + view)).json();
 
 const browser = await puppeteer.launch({
   executablePath: process.env.CHROMIUM || "/usr/bin/chromium",
@@ -79,6 +80,7 @@ try {
   await page.waitForFunction(() => window.slidelink.frames > 0 && window.slidelink.status && window.slidelink.status.layout &&
                                    window.slidelink.status.layout.time, { timeout: 30000 });
   results.first_frame_ms = Date.now() - t0;
+  viewId = await page.evaluate(() => window.slidelink.view);
   check(true, `first frame after ${results.first_frame_ms} ms`);
   check(!(await page.url()).includes("token"), "the token left the address bar (kept in the cookie)");
   const size = await page.evaluate(() => [document.getElementById("screen").naturalWidth || document.getElementById("screen").width,
@@ -143,8 +145,8 @@ try {
   if (!/--deltas off/.test(process.env.SERVE_ARGS || "")) check(tiled >= dragLog.length - 2, `frames as changed tiles: ${tiled} of ${dragLog.length}`);
   await sleep(300);
   const same = await page.evaluate(async () => {
-    const S = window.slidelink, st = await (await fetch("status", { cache: "no-store" })).json();
-    const r = await fetch("frame?after=" + (st.frame - 1), { cache: "no-store" });  // whole: no tiles=1
+    const S = window.slidelink, st = await (await fetch("status?view=" + S.view, { cache: "no-store" })).json();
+    const r = await fetch("frame?view=" + S.view + "&after=" + (st.frame - 1), { cache: "no-store" });  // whole: no tiles=1
     const bmp = await createImageBitmap(await r.blob());
     const c = new OffscreenCanvas(bmp.width, bmp.height), x = c.getContext("2d");
     x.drawImage(bmp, 0, 0);
@@ -159,6 +161,32 @@ try {
   });
   check(same.shown === same.seq && same.mean < 3 && same.far < 0.002,
         `the canvas is the server's frame ${same.shown} (page ${same.seq}): mean difference ${same.mean.toFixed(2)}, ${(100 * same.far).toFixed(3)}% of pixels far off`);
+  {  // a second page of another size gets frames of its size; the first keeps its own (issue 33: one size for all)
+    const size = p => p.evaluate(() => [document.getElementById("screen").width, document.getElementById("screen").height]);
+    const p2 = await browser.newPage();
+    await p2.setViewport({ width: 900, height: 600 + BAR });
+    await p2.goto(base + "?token=" + token);
+    await p2.waitForFunction(() => window.slidelink.frames > 0, { timeout: 30000 });
+    const view2 = await p2.evaluate(() => window.slidelink.view);
+    check((await size(p2)).join("x") === "900x600", `a second page at 900x600 gets 900x600 frames (${(await size(p2)).join("x")})`);
+    // A client asking for 100000x100000 for itself (clamped to 1920x1080) changes no page's view.
+    await api("events", { method: "POST", body: JSON.stringify({ seq: 1, view: "probe", size: [100000, 100000] }) });
+    // Time moved in the second page: both pages show it, each at its own size.
+    const f1 = (await S()).frames;
+    let l2 = (await status(view2)).layout;
+    for (let i = 0; i < 50 && !l2.time; i++) await sleep(50), (l2 = (await status(view2)).layout);
+    await p2.mouse.click(l2.time[0] + 0.3 * (l2.time[2] - l2.time[0]), centre(l2.time)[1]);
+    await page.bringToFront();  // a background tab's page is throttled by Chromium: the first is looked at again
+    await page.waitForFunction(n => window.slidelink.frames > n, { timeout: 10000 }, f1);
+    check((await size(page)).join("x") === `${W}x${H}` && (await status()).view.join("x") === `${W}x${H}`,
+          `the first page's new frames stay ${W}x${H} (${(await size(page)).join("x")})`);
+    await p2.close();
+    const f2 = (await S()).frames;
+    await page.mouse.move(...centre(time));
+    await page.mouse.move(centre(time)[0] + 40, centre(time)[1]);
+    await page.waitForFunction(n => window.slidelink.frames > n, { timeout: 10000 }, f2).catch(() => {});
+    check((await size(page)).join("x") === `${W}x${H}`, `and after the second page closed (${(await size(page)).join("x")})`);
+  }
   // The issue's targets (median < 30 ms, p99 < 80 ms) are reported, not asserted: a shared 2-core runner
   // misses them by load alone. Asserted: a regression guard, 3x and more above what this code measures
   // at load 10 (docs/serve.md), against gross regressions (a frame path that stalls, a render every move twice).

@@ -734,4 +734,33 @@ TEST_CASE("a resize while a value is typed keeps the field open: the new size co
   CHECK(s.stop(SIGTERM) == 0);
 }
 
+TEST_CASE("each page's view has its own size: another's, even 100000x100000, changes no other") {
+  TempDir tmp("views");
+  Server s({kCase, "--out", (tmp.path / "out").string()});
+  REQUIRE(s.read_line());
+  auto c = s.client();
+  REQUIRE(c.Post("/events", s.auth(), R"({"seq": 1, "view": "a", "size": [640, 360]})", "application/json")->status == 204);
+  auto fa = c.Get("/frame?view=a&after=0", s.auth());
+  REQUIRE(fa);
+  REQUIRE(fa->status == 200);
+  REQUIRE(c.Post("/events", s.auth(), R"({"seq": 1, "view": "b", "size": [100000, 100000]})", "application/json")->status == 204);
+  auto fb = c.Get("/frame?view=b&after=0", s.auth());
+  REQUIRE(fb);
+  REQUIRE(fb->status == 200);
+  auto view = [&](const std::string& v) {
+    auto r = c.Get("/status?view=" + v, s.auth());
+    REQUIRE(r);
+    return json::parse(r->body)["view"].dump();
+  };
+  CHECK(view("b") == "[1920,1080]");  // clamped, for b alone
+  // a's next frame (the time moved by b's rerun request: every view redraws) is still a's size.
+  REQUIRE(c.Post("/rerun", s.auth(), "", "text/plain")->status == 202);
+  auto fa2 = c.Get("/frame?view=a&after=" + fa->get_header_value("X-Seq"), s.auth());
+  REQUIRE(fa2);
+  CHECK(view("a") == "[640,360]");
+  CHECK(c.Get("/frame?view=../x&after=0", s.auth())->status == 400);
+  CHECK(c.Post("/events", s.auth(), R"({"view": "a b"})", "application/json")->status == 400);
+  CHECK(s.stop(SIGTERM) == 0);
+}
+
 }  // TEST_SUITE
