@@ -216,6 +216,13 @@ std::string describe_edit(const json& original, const json& edited) {
   return was.empty() ? d : d + " (from: " + was + ")";
 }
 
+std::string time_label(const render::RunRecord& r, double t) {
+  const double k = std::clamp(std::round(t / r.interval), 0.0, static_cast<double>(r.frames.size() - 1));
+  char b[48];
+  std::snprintf(b, sizeof b, "t = %.3f s", r.frames[static_cast<std::size_t>(k)].t);
+  return b;
+}
+
 float panel_width(int frame_width) {
   const float w = static_cast<float>(frame_width);
   return std::min(std::clamp(0.30f * w, 240.0f, 440.0f), 0.45f * w);
@@ -297,15 +304,9 @@ PanelActions draw_panel(PanelState& s, const PanelView& v, Layout& layout) {
   ImGui::SameLine();
   ImGui::Checkbox("loop", &s.loop);
   float tf = static_cast<float>(s.t);
-  // The time of the frame shown (the nearest sample), as the overlay says it, not the slider's own value.
-  char tfmt[48] = "t = %.3f s";
-  if (shown) {
-    const auto& r = *shown->record;
-    const double k = std::clamp(std::round(s.t / r.interval), 0.0, static_cast<double>(r.frames.size() - 1));
-    std::snprintf(tfmt, sizeof tfmt, "t = %.3f s", r.frames[static_cast<std::size_t>(k)].t);
-  }
+  const std::string tfmt = shown ? time_label(*shown->record, s.t) : "t = %.3f s";
   ImGui::SetNextItemWidth(-FLT_MIN);
-  if (ImGui::SliderFloat("##time", &tf, 0.0f, static_cast<float>(std::max(T, 1e-9)), tfmt)) s.t = tf;
+  if (ImGui::SliderFloat("##time", &tf, 0.0f, static_cast<float>(std::max(T, 1e-9)), tfmt.c_str())) s.t = tf;
   s.scrubbing = ImGui::IsItemActive();
   mark("time");
   ImGui::SetNextItemWidth(-ImGui::GetFontSize() * 7.5f);

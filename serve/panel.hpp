@@ -74,6 +74,10 @@ using Layout = std::map<std::string, std::array<float, 4>>;
 // say it, not the paper's caption of a case no longer shown.
 std::string describe_edit(const nlohmann::json& original, const nlohmann::json& edited);
 
+// The timeline's label at time t: the time of the frame shown (the nearest
+// sample), as the overlay says it, not the slider's own value (3.012 against 3.010).
+std::string time_label(const render::RunRecord& r, double t);
+
 // Width of the controls window for a frame width. [px]
 float panel_width(int frame_width);
 

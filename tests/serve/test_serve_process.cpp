@@ -763,4 +763,19 @@ TEST_CASE("each page's view has its own size: another's, even 100000x100000, cha
   CHECK(s.stop(SIGTERM) == 0);
 }
 
+TEST_CASE("a run that fails says 'numerical failure' once") {
+  TempDir tmp("failure");
+  Server s({kCase, "--out", (tmp.path / "out").string(), "--set", "solver.max_steps=3"});
+  REQUIRE(s.read_line());
+  json st;
+  for (int i = 0; i < 500 && !said(st = s.status()); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  REQUIRE(said(st));
+  const std::string e = st["error"];
+  MESSAGE(e);
+  CHECK(e.rfind("numerical failure", 0) == 0);
+  CHECK(e.find("numerical failure: numerical failure") == std::string::npos);
+  CHECK(e.find("numerical failure", 1) == std::string::npos);
+  CHECK(s.stop(SIGTERM) == 0);
+}
+
 }  // TEST_SUITE

@@ -293,4 +293,14 @@ TEST_CASE("an edited case's description says what changed, and the original's ot
   CHECK(describe_edit(orig, e).find("more") != std::string::npos);  // bounded: the first four, then a count
 }
 
+TEST_CASE("the timeline's label is the time of the frame shown, as the overlay's") {
+  slidelink::render::RunRecord r{slidelink::load_case(std::string(SLIDELINK_SOURCE_DIR) + "/cases/fig07_deploy_rotate.json"),
+                                 0.005, std::vector<slidelink::render::FrameState>(801), true, ""};
+  for (std::size_t k = 0; k < r.frames.size(); ++k) r.frames[k].t = 0.005 * static_cast<double>(k);
+  CHECK(time_label(r, 3.012) == "t = 3.010 s");  // the slider's own value read 3.012
+  CHECK(time_label(r, 3.0135) == "t = 3.015 s");
+  CHECK(time_label(r, 9.0) == "t = 4.000 s");
+  CHECK(time_label(r, -1.0) == "t = 0.000 s");
+}
+
 }  // TEST_SUITE
