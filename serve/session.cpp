@@ -746,7 +746,9 @@ struct Session::Impl {
       cur = nullptr;
       lk.lock();
     }
-    views.clear();  // their canvases, on this thread
+    // Their canvases go on this thread; the views stay for the frame requests
+    // still waking up (freed with the session, once the server has stopped).
+    for (auto& [id, v] : views) v->scene.reset(), v->canvas.reset();
     lk.unlock();
     job.reset();
   }
