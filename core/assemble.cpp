@@ -51,7 +51,7 @@ void assemble_bending(const Model& m, const MeshStatus& s, BandMatrix& K) {
 
 namespace {
 
-// What every element shares at one instant (physics.md section 4): terms the
+// What every element shares at one instant (docs/model.md section 4): terms the
 // motion cannot have (no spin, no axial acceleration, consistent
 // formulation) are skipped.
 struct InstantTerms {
@@ -116,7 +116,7 @@ void add_segment(const Model& m, const Kinematics& k, const MeshStatus& s, const
   }
 }
 
-// The end mass's rows (physics.md section 4, eqs. 50-63).
+// The end mass's rows (docs/model.md section 4, eqs. 50-63).
 void add_end_mass(const Model& m, const Kinematics& k, System& sys) {
   const double me = m.beam.end_mass;
   const bool paper = m.formulation == Formulation::paper;
@@ -147,7 +147,7 @@ void assemble_dkf(const Model& m, const Kinematics& k, const MeshStatus& s, Syst
   const InstantTerms t = instant_terms(m, k, axial);
   sys.has_D = t.gyroscopic || (m.segment && s.transition >= 0);
   // From the tip inward, summing the axial force each element passes on;
-  // physics.md: the end mass's part is in the consistent K_g only.
+  // docs/model.md: the end mass's part is in the consistent K_g only.
   double carried = m.formulation == Formulation::paper ? 0.0 : axial.tip;
   for (int i = m.beam.elements - 1; i >= first_element(s); --i) {
     const double S_i = k.S + i * m.element_length;

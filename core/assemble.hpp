@@ -1,6 +1,6 @@
 #pragma once
 // Assembly of the elastic equations on the active DOFs at one instant
-// (physics.md section 4):  M qdd + D qd + K q = f.
+// (docs/model.md section 4):  M qdd + D qd + K q = f.
 // Time-varying coefficients are recombined from the precomputed element
 // matrices; only the transition element's bending stiffness is rebuilt.
 

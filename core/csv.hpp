@@ -1,5 +1,5 @@
 #pragma once
-// CSV traces (case-format.md): t, free_length, tip_deflection first, then
+// CSV traces (docs/case-format.md): t, free_length, tip_deflection first, then
 // the recommended columns. Rows are collected in memory and written at once,
 // so a failed run leaves no partial file.
 

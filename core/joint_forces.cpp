@@ -40,7 +40,7 @@ const QuadratureRule& inner_rule() {
 }
 
 // 1/2 int_0^x slope(xi)^2 dxi: how far the deflection pulls the point at x
-// back along the hub axis (the axial shortening, physics.md section 4's K_g).
+// back along the hub axis (the axial shortening, docs/model.md section 4's K_g).
 template <class Slope>
 Jet shortening(Jet x, Slope&& slope) {
   const QuadratureRule& r = inner_rule();
@@ -186,7 +186,7 @@ Eigen::Vector2d transition_node(const MeshStatus& s, const Eigen::VectorXd& q) {
   return q.segment<2>(2 * (s.transition + 1));
 }
 
-// The paper's convective velocity S' u_x e2 (physics.md section 5) adds
+// The paper's convective velocity S' u_x e2 (docs/model.md section 5) adds
 // dT = S' int u_x (v_perp + theta' x1 + u_t) dm + 1/2 S'^2 int u_x^2 dm to the
 // kinetic energy; its elastic rows are what core/assemble.cpp adds with c = 1.
 // These are the integrals its rigid rows need, each with its time rate, from

@@ -1,5 +1,5 @@
 #pragma once
-// Inverse dynamics (physics.md section 7; derivation in docs/coupled-dynamics.md):
+// Inverse dynamics (docs/model.md section 7; derivation in docs/coupled-dynamics.md):
 // the generalised forces the three joints exert on the whole system for a
 // given motion, and the system's energy. The rigid rows of the model's
 // Lagrangian truncated at second order in the elastic coordinates, the one

@@ -35,7 +35,7 @@ Kinematics arm_kinematics(const Model& m, double t, const Eigen::Vector3d& p, co
 void prescribed_joints(const Model& m, double t, Eigen::Vector3d& p, Eigen::Vector3d& pd,
                        Eigen::Vector3d* pdd = nullptr);
 
-// The axial force law (physics.md section 4, K_g): the tension at hub-frame
+// The axial force law (docs/model.md section 4, K_g): the tension at hub-frame
 // position x1 from the axial inertia of everything outboard of it. The one
 // home of the law: the elements' geometric stiffness, the free segment's and
 // the buckling watch all read it.

@@ -400,7 +400,7 @@ double read_output_interval(Reader o) {
   return dt;
 }
 
-// Resolves the defaults that depend on the element length l (case-format.md).
+// Resolves the defaults that depend on the element length l (docs/case-format.md).
 SolverDef read_solver(Reader s, double l) {
   SolverDef sv;
   sv.method = s.choice("method", kMethodNames, sv.method);

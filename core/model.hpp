@@ -19,7 +19,7 @@ enum class Formulation { paper, consistent };
 // stiffness) or the free segment of core/segment.hpp (consistent only).
 enum class TransitionElement { full_length, free_segment };
 // The FE mesh of core/ (the product) or the spectral Galerkin reference of
-// core/spectral/ (physics.md section 7a), which shares no code with it.
+// core/spectral/ (docs/model.md section 7a), which shares no code with it.
 enum class Discretisation { fe, spectral };
 // cvode_* are provided by the optional sundials/ library (registered at start-up).
 enum class Method { generalized_alpha, dopri5, cvode_bdf, cvode_adams, radau5, radau9 };
@@ -83,7 +83,7 @@ struct ArmDef {
 };
 
 // Solver settings as the run uses them: the loader resolves every default
-// that depends on the mesh (case-format.md gives the case file's sentinels).
+// that depends on the mesh (docs/case-format.md gives the case file's sentinels).
 struct SolverDef {
   Method method = Method::radau9;  // default chosen by bench/work_precision (docs/performance-notes.md)
   double dt = 1e-3;        // generalized-alpha step; initial step hint of the adaptive methods [s]
@@ -161,7 +161,7 @@ inline double node_past_exit(const Model& m, int j, double L) {
   return L - m.beam.length + j * m.element_length;
 }
 
-// The node-status rule (physics.md section 2): node j is free, not frozen in
+// The node-status rule (docs/model.md section 2): node j is free, not frozen in
 // the hub, once it is more than solver.release_length past the exit.
 inline bool node_free(const Model& m, int j, double L) {
   return node_past_exit(m, j, L) > m.solver.release_length;

@@ -12,7 +12,7 @@ namespace slidelink::test {
 using V2 = Eigen::Vector2d;
 using V3 = Eigen::Vector3d;
 
-// A cycloidal joint motion (case-format.md), written out: value, rate, acceleration at t.
+// A cycloidal joint motion (docs/case-format.md), written out: value, rate, acceleration at t.
 struct Cycloid {
   double a, d, T;
   V3 at(double t) const {

@@ -123,7 +123,7 @@ double rel_err(const Mat& a, const Mat& b, double floor) {
 
 // ------------------------------------------------------ the arm, from JSON
 
-// A joint profile read from its JSON (case-format.md), positions only.
+// A joint profile read from its JSON (docs/case-format.md), positions only.
 struct Joint {
   int kind = 0;  // 0 hold, 1 constant_rate, 2 cycloidal
   double a = 0, rate = 0, delta = 0, T = 1, t0 = 0;

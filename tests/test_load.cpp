@@ -1,4 +1,4 @@
-// The case-file contract (case-format.md): every key accepted as written,
+// The case-file contract (docs/case-format.md): every key accepted as written,
 // every error names the key's JSON path.
 #include <doctest/doctest.h>
 

@@ -1,5 +1,5 @@
 // Fixed free length, fixed hub: cantilever frequencies and static deflections
-// against Euler-Bernoulli beam theory (physics.md section 8).
+// against Euler-Bernoulli beam theory (docs/model.md section 8).
 #include <doctest/doctest.h>
 
 #include <cmath>

@@ -1,5 +1,5 @@
 #pragma once
-// The spectral reference's equations (physics.md section 7a): the free part
+// The spectral reference's equations (docs/model.md section 7a): the free part
 // x in [0, L(t)] described in eta = x / L, w(x, t) = sum_k phi_k(eta) a_k(t).
 // A material point has eta' = (1 - eta) L'/L, so its transverse rate is
 //   Dw/Dt = phi a' + (1 - eta) (V / L) phi' a,        V = L'.
@@ -36,7 +36,7 @@ struct System {
 // M, D, K, f at the instant k (no allocation: sys is sized P).
 void assemble(const Model& m, const BasisIntegrals& B, const Kinematics& k, System& sys);
 
-// Initial state (physics.md section 6): the static tip-load shape scaled to
+// Initial state (docs/model.md section 6): the static tip-load shape scaled to
 // the initial tip deflection (exact: a cubic), and the rates that make the
 // material velocity zero in the kinetic-energy norm, M a' = -rho V G a (the
 // clamp lets a sliding beam's material rate of slope at the exit be V w_xx,

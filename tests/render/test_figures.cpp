@@ -288,7 +288,7 @@ TEST_SUITE("figures") {
         CHECK(d[1]["series"] == "consistent_n4");
         CHECK(d[1]["rms_of_peak"].get<double>() == doctest::Approx(converge_n4.at(n)).epsilon(0.03));
         // The paper formulation: its mesh error alone while the hub stands still (a few % of peak);
-        // far off once the hub turns while the beam slides (physics.md section 5: its convective
+        // far off once the hub turns while the beam slides (docs/model.md section 5: its convective
         // forcing is of the size of the Coriolis term).
         CHECK(d[0]["series"] == "paper_n4");
         if (n == 4 || n == 5) CHECK(d[0]["rms_of_peak"].get<double>() < 0.03);
