@@ -10,7 +10,7 @@ endif()
 
 option(SLIDELINK_WERROR "Treat warnings as errors" OFF)
 option(SLIDELINK_SANITIZE "Build with ASan + UBSan" OFF)
-option(SLIDELINK_RENDER "Build render/ (needs OSMesa, ImGui, FFmpeg, libpng)" ON)
+option(SLIDELINK_RENDER "Build render/ (needs OSMesa, ImGui, libx264, libpng, libdeflate)" ON)
 option(SLIDELINK_BENCH "Build the benchmark programs in bench/" ON)
 option(SLIDELINK_FUZZ "Build the libFuzzer targets in fuzz/ (clang only; tools/fuzz.sh)" OFF)
 option(SLIDELINK_SUNDIALS "Build sundials/: CVODE baselines cvode_bdf, cvode_adams (needs libsundials-dev)" ON)

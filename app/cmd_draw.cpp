@@ -1,5 +1,5 @@
 // The drawing commands' command lines, and the module that runs them: the
-// render stack (OSMesa, LLVM, libav*, x264) is opened with dlopen only when a
+// render stack (OSMesa, LLVM, x264) is opened with dlopen only when a
 // drawing command runs, so run, info, converge, estimate and --help start
 // without it (issue 13; docs/performance-notes.md).
 #include <dlfcn.h>

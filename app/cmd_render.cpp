@@ -1,6 +1,6 @@
 // render, plot, contact-sheet: pictures of runs (render/ library). Built as
 // the module libslidelink_draw.so, which the executable opens only when one of
-// these commands runs (app/cmd_draw.cpp): OSMesa, LLVM and libav* stay out of
+// these commands runs (app/cmd_draw.cpp): OSMesa, LLVM and x264 stay out of
 // every other command's process (issue 13).
 #include <unistd.h>
 

@@ -9,7 +9,7 @@
 namespace slidelink {
 
 // The temporary name and its fate, for writers that open the file themselves
-// (libpng, libavformat). `suffix` keeps an extension some writers look at.
+// (libpng, the MP4 writer). `suffix` keeps an extension some writers look at.
 class AtomicPath {
  public:
   explicit AtomicPath(std::string final_path, const std::string& suffix = ".tmp");

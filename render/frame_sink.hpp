@@ -1,6 +1,6 @@
 #pragma once
 // Where rendered frames go. The renderer only knows this interface, so the
-// encoders (libpng, libav*) stay behind it.
+// encoders (libpng, libdeflate, libx264) stay behind it.
 
 #include <memory>
 #include <string>

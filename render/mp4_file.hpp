@@ -3,7 +3,7 @@
 // 14496-15), the index (moov) before the samples (mdat) so that a browser
 // plays it while it downloads ("faststart"). The MP4 writer uses this instead
 // of libavformat: libavformat and the libavcodec it needs map about 110
-// libraries, 60-85 ms of dynamic loading that holds the loader's lock the
+// libraries, 62-86 ms of dynamic loading that holds the loader's lock the
 // renderer's LLVM compiles wait on (docs/performance.md, "Third pass").
 // Tested by decoding with libavformat + libavcodec (tests/render/test_writers.cpp).
 
