@@ -3,7 +3,7 @@ include(${doctest_DIR}/doctest.cmake)
 
 add_executable(core_tests
   support.cpp test_element.cpp test_kinematics.cpp test_modal_static.cpp test_energy.cpp test_dynamics.cpp test_load.cpp test_stress.cpp alloc_counter.cpp test_convergence.cpp test_modal_reference.cpp test_radau.cpp test_spectral.cpp test_input_sweep.cpp test_assembly_reference.cpp
-  test_joint_forces.cpp test_joint_forces_runs.cpp test_csv_columns.cpp test_coupled.cpp test_spectral_forces.cpp)
+  test_joint_forces.cpp test_joint_forces_runs.cpp test_csv_columns.cpp test_gravity.cpp test_coupled.cpp test_spectral_forces.cpp)
 # The progress line's text (issue 16): app/progress.cpp has no dependency, so it rides along here.
 target_sources(core_tests PRIVATE test_progress.cpp ${PROJECT_SOURCE_DIR}/app/progress.cpp)
 # Sweep files' expansion and validation, the summary's figures (issue 17): sweep/ is core plus JSON.
