@@ -1,4 +1,4 @@
-// PNG encoders on real frames (issue 19, docs/performance.md "PNG frames"):
+// PNG encoders on real frames (issue 19, docs/log/rendering-passes.md "PNG frames"):
 // libpng + zlib level 1 without filter (the encoder before), libdeflate at
 // levels 1-6 with filters None/Sub/Up, libspng (zlib) level 1; time and size
 // per frame, three passes each. Not built by CMake (libspng is not a

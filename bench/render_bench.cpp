@@ -336,7 +336,7 @@ int main(int argc, char** argv) {
               ms(t0, Clock::now()) / N, bare_submit / N, bare_raster / N);
 
   if (render_only) return 0;
-  if (!sweep.empty()) {  // x264's settings compared on these frames (docs/performance.md, "Third pass")
+  if (!sweep.empty()) {  // x264's settings compared on these frames (docs/log/rendering-passes.md, "Third pass")
     std::vector<std::uint8_t> yuv(static_cast<std::size_t>(W) * H * 3 / 2 * N);
     for (long k = 0; k < N; ++k) {
       std::uint8_t* y = yuv.data() + static_cast<std::size_t>(W) * H * 3 / 2 * k;

@@ -68,7 +68,7 @@ AnimationStats render_animation(const RunRecord& run, const AnimationOptions& op
   std::exception_ptr writer_error;
   double write_ms = 0.0;
   // The writer opens the sink (an MP4's x264 encoder) while this thread
-  // starts the canvas: they overlap (docs/performance.md, "Second pass", start-up).
+  // starts the canvas: they overlap (docs/log/rendering-passes.md, "Second pass", start-up).
   std::thread writer([&] {
     try {
       sink.open(opt.width, opt.height, opt.fps);

@@ -119,7 +119,7 @@ struct Canvas::Impl {
   OSMesaContext osmesa = nullptr;
   // OSMesa's own colour buffer, kWindow x kWindow x 4 bytes: frames go to
   // target_tex, so its window is never drawn and a full-size one only cost
-  // a 3.7 MB allocation and its page faults at 720p (docs/performance.md, "Third pass").
+  // a 3.7 MB allocation and its page faults at 720p (docs/log/rendering-passes.md, "Third pass").
   static constexpr int kWindow = 16;
   ByteBuffer buffer;
   ImGuiContext* imgui = nullptr;
@@ -533,7 +533,7 @@ Canvas::Canvas(int width, int height, float font_px) : impl_(std::make_unique<Im
   I.font_px = font_px;
   const std::string font = find_font();
   // The font atlas (stb_truetype, ~12 ms) is built on a thread of its own
-  // while this one starts Mesa (docs/performance.md, "Third pass", start-up).
+  // while this one starts Mesa (docs/log/rendering-passes.md, "Third pass", start-up).
   // An atlas is free of ImGui contexts (save the current one's allocation
   // count, which this thread leaves alone: no ImGui call until atlas.get()).
   std::future<std::unique_ptr<ImFontAtlas>> atlas = std::async(std::launch::async, [font, font_px] {

@@ -80,13 +80,13 @@ struct Mp4Options {
   // Rate control: a constant quantizer unless crf >= 0. At equal size it
   // measured higher PSNR than crf 20 and, with weighted prediction,
   // scene-cut detection and deblocking off, 0.63-0.65 of x264's time: no
-  // half-size picture at all (docs/performance.md, "Third pass").
+  // half-size picture at all (docs/log/rendering-passes.md, "Third pass").
   int crf = -1;                     // x264 constant rate factor (lower = better), -1: use qp
   int qp = 21;                      // x264 constant quantizer of P pictures (I: about qp - 3)
   int threads = 0;                  // x264 threads, 0 = automatic
   // B-frames, -1: the preset's (superfast: 3). None by default: x264
   // superfast took 20-30% less time per frame for files 1.6-2.9% larger
-  // (docs/performance.md, "Second pass", B-frames).
+  // (docs/log/rendering-passes.md, "Second pass", B-frames).
   int bframes = 0;
 };
 

@@ -17,7 +17,7 @@ class RenderError : public std::runtime_error {
 // Puts buffers of 2 MB and more on transparent huge pages (madvise): a
 // frame's 3.7 MB then costs 2 first-touch page faults instead of 900, which
 // at ~9 us each on this VM were a fifth of a short render's start-up
-// (docs/performance.md, "Second pass", start-up). Smaller ones come from operator new.
+// (docs/log/rendering-passes.md, "Second pass", start-up). Smaller ones come from operator new.
 template <class T>
 struct BigPageAllocator {
   using value_type = T;

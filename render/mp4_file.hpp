@@ -4,7 +4,7 @@
 // plays it while it downloads ("faststart"). The MP4 writer uses this instead
 // of libavformat: libavformat and the libavcodec it needs map about 110
 // libraries, 62-86 ms of dynamic loading that holds the loader's lock the
-// renderer's LLVM compiles wait on (docs/performance.md, "Third pass").
+// renderer's LLVM compiles wait on (docs/log/rendering-passes.md, "Third pass").
 // Tested by decoding with libavformat + libavcodec (tests/render/test_writers.cpp).
 
 #include <cstddef>

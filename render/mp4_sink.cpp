@@ -101,7 +101,7 @@ class Mp4Sink final : public FrameSink {
     // No fades or cuts in a render: keyframes every 2 s and no weighted
     // prediction, so no lowres analysis under a constant quantizer. No
     // deblocking: sharp lines at qp 21 come out closer without it, for the
-    // same size in 0.9 of the time (docs/performance.md, "Third pass").
+    // same size in 0.9 of the time (docs/log/rendering-passes.md, "Third pass").
     p.analyse.i_weighted_pred = X264_WEIGHTP_NONE;
     p.i_scenecut_threshold = 0;
     p.b_deblocking_filter = 0;

@@ -32,7 +32,7 @@ void png_warning_cb(png_structp, png_const_charp) {}
 
 // One compressor per thread that writes PNGs (it holds ~0.5 MB of tables).
 struct Compressor {
-  libdeflate_compressor* c = libdeflate_alloc_compressor(1);  // level: docs/performance.md, "PNG frames"
+  libdeflate_compressor* c = libdeflate_alloc_compressor(1);  // level: docs/log/rendering-passes.md, "PNG frames"
   ~Compressor() { libdeflate_free_compressor(c); }
 };
 libdeflate_compressor* thread_compressor() {

@@ -1,6 +1,6 @@
 #pragma once
 // PNG files. Written as 8-bit RGB with libdeflate (level 1, no row filter:
-// docs/performance.md, "PNG frames"), read through libpng.
+// docs/log/rendering-passes.md, "PNG frames"), read through libpng.
 
 #include <cstdint>
 #include <string>

@@ -70,7 +70,7 @@ check "--help maps none of them" '[ $rc = 0 ] && ! grep "calling init" "$tmp/lib
 if "$bin" --help | grep -q contact-sheet; then
   LD_DEBUG=files "$bin" plot "$cases/fig04_deploy.json" --png "$tmp/p.png" 2> "$tmp/libs"; rc=$?
   check "plot opens the render module and writes its PNG" '[ $rc = 0 ] && [ -s "$tmp/p.png" ] && grep "calling init" "$tmp/libs" | grep -q slidelink_draw'
-  # libx264 is loaded by the MP4 writer alone, and libav* by nothing (issue 19, docs/performance.md "Third pass").
+  # libx264 is loaded by the MP4 writer alone, and libav* by nothing (issue 19, docs/log/rendering-passes.md "Third pass").
   LD_DEBUG=files "$bin" render "$cases/fig04_deploy.json" --set duration=0.1 --png-dir "$tmp/pngs" -q 2> "$tmp/libs"; rc=$?
   check "render to PNG frames maps OSMesa but none of libav*, x264" '[ $rc = 0 ] && [ -s "$tmp/pngs/frame_000003.png" ] && grep "calling init" "$tmp/libs" | grep -q OSMesa && ! grep "calling init" "$tmp/libs" | grep -qE "avcodec|avformat|x264"'
   LD_DEBUG=files "$bin" render "$cases/fig04_deploy.json" --set duration=0.1 --mp4 "$tmp/m.mp4" -q 2> "$tmp/libs"; rc=$?

@@ -353,7 +353,7 @@ TEST_SUITE("mp4") {
   }
 
   TEST_CASE("rate control: a constant quantizer with no lowres analysis by default, CRF when asked") {
-    // The default is what docs/performance.md ("Third pass") measured: at
+    // The default is what docs/log/rendering-passes.md ("Third pass") measured: at
     // equal size, PSNR as good as crf 20, in 0.6-0.7 of x264's time.
     TempDir dir("mp4rc");
     const int W = 192, H = 112, N = 24;
