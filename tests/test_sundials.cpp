@@ -173,3 +173,33 @@ TEST_CASE("cvode dense output inside a step against the exact modal solution of 
     CHECK(rate_err < (bdf ? 1e-4 : 1e-5));
   }
 }
+
+TEST_CASE("cvode_bdf and cvode_adams joint forces agree with the spectral reference's (fig13 with end mass, n = 4: 2e-3 of peak RMS, 2e-2 max)") {
+  // The spectral reference's inverse dynamics (core/spectral/forces.cpp) shares no code with the FE's;
+  // CVODE's forces come from the equations at its dense state (docs/joint-forces.md).
+  const std::string path = test::repo_path("cases/fig13_config2_forward_endmass.json");
+  auto forces = [](const Model& m) {
+    std::vector<double> f[3];
+    REQUIRE(simulate(m, m.output_interval, [&](const Sample& s) {
+              f[0].push_back(s.joints.torque1), f[1].push_back(s.joints.torque2), f[2].push_back(s.joints.slide_force);
+            }).ok);
+    return std::vector<std::vector<double>>{f[0], f[1], f[2]};
+  };
+  const auto ref = forces(load_case(path, {"formulation=consistent", "beam.discretisation=spectral", "solver.rtol=1e-10",
+                                          "solver.atol=1e-14"}));
+  for (const std::string method : {"cvode_bdf", "cvode_adams"}) {
+    const auto fe = forces(load_case(path, {"formulation=consistent", "beam.elements=4", "solver.method=" + method}));
+    for (int j = 0; j < 3; ++j) {
+      REQUIRE(fe[j].size() == ref[j].size());
+      double pk = 0.0, mx = 0.0, ss = 0.0;
+      for (size_t i = 0; i < fe[j].size(); ++i) {
+        const double d = fe[j][i] - ref[j][i];
+        pk = std::max(pk, std::abs(ref[j][i])), mx = std::max(mx, std::abs(d)), ss += d * d;
+      }
+      const double rms = std::sqrt(ss / static_cast<double>(fe[j].size())) / pk;
+      MESSAGE(method << " column " << j << ": rms " << rms << ", max " << mx / pk);
+      CHECK(rms < 2e-3);
+      CHECK(mx / pk < 2e-2);
+    }
+  }
+}
