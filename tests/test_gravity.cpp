@@ -45,7 +45,7 @@ TEST_CASE("gravity, held cantilever with end mass: the static sag and the joint 
   CHECK(last.joints.torque1 == doctest::Approx(torque1).epsilon(1e-7));
 }
 
-TEST_CASE("gravity, Fig. 13's manoeuvre in a vertical plane: energy with gravity's potential balances the joint work; the FE forces approach the spectral reference's") {
+TEST_CASE("gravity, Fig. 13's manoeuvre in a vertical plane: energy with gravity's potential balances the joint work, and the FE forces approach the spectral reference's") {
   // The beam starts straight, out of equilibrium under its weight: its first accelerations reach every
   // mode, and the forces converge only about as 1/n (measured, worst column RMS of peak against the
   // spectral reference: 1.5e-2, 7.2e-3, 4.1e-3, 1.2e-3 at n = 8, 16, 32, 64; docs/joint-forces.md).
