@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "core/convergence.hpp"
 #include "core/csv.hpp"
 #include "core/load.hpp"
 #include "tests/rigid_arm.hpp"
@@ -43,24 +44,6 @@ CsvColumns run_csv_columns(const Model& m) {
   CsvTrace csv(m);
   REQUIRE(simulate(m, m.output_interval, [&](const Sample& s) { csv.add(s); }).ok);
   return parse_csv_columns(csv.text());
-}
-
-double col_peak(const std::vector<double>& a) {
-  double p = 0.0;
-  for (double x : a) p = std::max(p, std::abs(x));
-  return p;
-}
-double col_max_gap(const std::vector<double>& a, const std::vector<double>& b) {
-  REQUIRE(a.size() == b.size());
-  double d = 0.0;
-  for (size_t i = 0; i < a.size(); ++i) d = std::max(d, std::abs(a[i] - b[i]));
-  return d;
-}
-double col_rms_gap(const std::vector<double>& a, const std::vector<double>& b) {
-  REQUIRE(a.size() == b.size());
-  double s = 0.0;
-  for (size_t i = 0; i < a.size(); ++i) s += (a[i] - b[i]) * (a[i] - b[i]);
-  return std::sqrt(s / static_cast<double>(a.size()));
 }
 
 const std::vector<std::string> kCsvFig10 = {"formulation=consistent", "duration=5", "output.interval=0.01"};
@@ -127,7 +110,8 @@ TEST_CASE("CSV columns by name: elastic and inverse-dynamics columns against the
     const CsvColumns c = run_csv_columns(m);
     // Measured (n = 4 / 32, of each column's peak, max over the run): see the MESSAGE lines.
     for (const char* col : {"tip_deflection", "tip_slope", "elastic_energy", "torque1", "torque2", "slide_force", "energy"}) {
-      const double pk = col_peak(sp.at(col)), mx = col_max_gap(c.at(col), sp.at(col)) / pk, rms = col_rms_gap(c.at(col), sp.at(col)) / pk;
+      const ErrorMetrics e = error_metrics(c.at(col), sp.at(col));
+      const double pk = e.peak_ref, mx = e.max_abs / pk, rms = e.rms / pk;
       MESSAGE("n = " << n << " " << std::string(col) << ": FE - spectral rms " << rms << ", max " << mx << " of peak " << pk);
       CHECK(rms < 2e-3);
       CHECK(mx < 2e-2);

@@ -13,6 +13,7 @@
 #include <cmath>
 #include <vector>
 
+#include "core/convergence.hpp"
 #include "core/load.hpp"
 #include "tests/support.hpp"
 
@@ -73,13 +74,9 @@ TEST_CASE("gravity, Fig. 13's manoeuvre in a vertical plane: energy with gravity
     CHECK(gap < 1.5e-4 * work);  // measured 6.0e-5 of the work at n = 8 (mesh events and 5 ms quadrature)
     REQUIRE(sp.E.size() == fe.E.size());
     for (int j = 0; j < 3; ++j) {
-      double pk = 0.0, ss = 0.0;
-      for (size_t i = 0; i < fe.E.size(); ++i) {
-        const double d = fe.f[j][i] - sp.f[j][i];
-        pk = std::max(pk, std::abs(sp.f[j][i])), ss += d * d;
-      }
-      rms_at[k][j] = std::sqrt(ss / static_cast<double>(fe.E.size())) / pk;
-      MESSAGE("  column " << j << ": FE - spectral rms " << rms_at[k][j] << " of peak " << pk);
+      const ErrorMetrics e = error_metrics(fe.f[j], sp.f[j]);
+      rms_at[k][j] = e.rms / e.peak_ref;
+      MESSAGE("  column " << j << ": FE - spectral rms " << rms_at[k][j] << " of peak " << e.peak_ref);
     }
   }
   for (int j = 0; j < 3; ++j) {

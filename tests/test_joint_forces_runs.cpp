@@ -102,15 +102,10 @@ ForceTrace force_trace(const Model& m) {
   return f;
 }
 
-// RMS and max of (a - ref), of ref's peak.
+// RMS and max of (a - ref), of ref's peak (core/convergence.hpp's metrics).
 std::pair<double, double> gap_of_peak(const std::vector<double>& a, const std::vector<double>& ref) {
-  REQUIRE(a.size() == ref.size());
-  double pk = 0.0, mx = 0.0, ss = 0.0;
-  for (size_t i = 0; i < a.size(); ++i) {
-    const double d = a[i] - ref[i];
-    pk = std::max(pk, std::abs(ref[i])), mx = std::max(mx, std::abs(d)), ss += d * d;
-  }
-  return {std::sqrt(ss / static_cast<double>(a.size())) / pk, mx / pk};
+  const ErrorMetrics e = error_metrics(a, ref);
+  return {e.rms / e.peak_ref, e.max_abs / e.peak_ref};
 }
 
 // The FE forces against the spectral reference's on one case; returns the worst (rms, max) of the three columns.

@@ -190,16 +190,10 @@ TEST_CASE("cvode_bdf and cvode_adams joint forces agree with the spectral refere
   for (const std::string method : {"cvode_bdf", "cvode_adams"}) {
     const auto fe = forces(load_case(path, {"formulation=consistent", "beam.elements=4", "solver.method=" + method}));
     for (int j = 0; j < 3; ++j) {
-      REQUIRE(fe[j].size() == ref[j].size());
-      double pk = 0.0, mx = 0.0, ss = 0.0;
-      for (size_t i = 0; i < fe[j].size(); ++i) {
-        const double d = fe[j][i] - ref[j][i];
-        pk = std::max(pk, std::abs(ref[j][i])), mx = std::max(mx, std::abs(d)), ss += d * d;
-      }
-      const double rms = std::sqrt(ss / static_cast<double>(fe[j].size())) / pk;
-      MESSAGE(method << " column " << j << ": rms " << rms << ", max " << mx / pk);
-      CHECK(rms < 2e-3);
-      CHECK(mx / pk < 2e-2);
+      const ErrorMetrics e = error_metrics(fe[j], ref[j]);
+      MESSAGE(method << " column " << j << ": rms " << e.rms / e.peak_ref << ", max " << e.max_abs / e.peak_ref);
+      CHECK(e.rms < 2e-3 * e.peak_ref);
+      CHECK(e.max_abs < 2e-2 * e.peak_ref);
     }
   }
 }
